@@ -1,0 +1,50 @@
+// The per-point differential geometry that every estimator (jet, tensor, focal) writes and the
+// crest-line stage reads. One struct so the estimators stay interchangeable.
+//
+// Sign conventions (see README "Conventions"): normals point outward; convex is positive, so a
+// sphere of radius R has k_max = k_min = +1/R. e_max = d k_max / ds along t_max and
+// e_min = d k_min / ds along t_min, in the stored orientation of t (flip t, flip e).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace crest {
+
+/// Why a point has no estimate. Stored per point; 0 means the estimate is valid.
+enum class EstimateQuality : std::uint8_t {
+  Ok = 0,
+  NonFinitePoint = 1,     ///< the input point is NaN/Inf
+  TooFewNeighbors = 2,    ///< fewer neighbours than the fit needs
+  IllConditioned = 3,     ///< the local system is (nearly) singular
+  FitFailed = 4,          ///< the solve or the robust iterations failed
+  NoNormal = 5,           ///< no normal could be estimated
+};
+const char* toString(EstimateQuality q);
+
+/// Per-point curvature fields, column/entry i belongs to input point i. Invalid points hold
+/// NaN in every float field and a non-Ok quality.
+struct CurvatureField {
+  Eigen::Matrix3Xf normal;   ///< unit outward normal (refined by the estimator)
+  Eigen::Matrix3Xf t_max;    ///< unit principal direction of k_max
+  Eigen::Matrix3Xf t_min;    ///< unit principal direction of k_min, t_max x t_min = normal
+  Eigen::VectorXf k_max;     ///< larger principal curvature (signed)
+  Eigen::VectorXf k_min;     ///< smaller principal curvature (signed)
+  Eigen::VectorXf e_max;     ///< d k_max / ds along t_max
+  Eigen::VectorXf e_min;     ///< d k_min / ds along t_min
+  Eigen::VectorXf residual;  ///< fit residual scale (estimator-specific units: length)
+  std::vector<std::uint8_t> quality;  ///< EstimateQuality per point
+
+  int size() const { return static_cast<int>(k_max.size()); }
+  bool valid(int i) const { return quality[i] == 0; }
+  int countValid() const;
+  /// Allocates n entries, all NaN with the given quality.
+  void resize(int n, EstimateQuality fill = EstimateQuality::FitFailed);
+  /// Marks point i invalid: NaN everywhere, quality q.
+  void invalidate(int i, EstimateQuality q);
+};
+
+}  // namespace crest

@@ -1,0 +1,76 @@
+// The neighbour graph: every later stage reads the neighbours of each point from here, so the
+// k-d tree is queried once per run. CSR layout keeps it compact (one int + one float per edge)
+// and cache-friendly for the per-point loops of the estimators.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace crest {
+
+/// How neighbourhoods are chosen. Exactly one mode; build with the named constructors.
+struct NeighborhoodParams {
+  enum class Mode { Knn, Radius };
+  Mode mode = Mode::Knn;
+  int k = 20;           ///< Knn: neighbours per point, the point itself excluded (>= 1).
+  float radius = 0.0f;  ///< Radius: search radius in input units (> 0).
+  int max_k = 0;        ///< Radius: keep at most this many nearest (0 = no limit).
+
+  static NeighborhoodParams knn(int k) { NeighborhoodParams p; p.mode = Mode::Knn; p.k = k; return p; }
+  static NeighborhoodParams radiusSearch(float r, int max_k = 0) {
+    NeighborhoodParams p; p.mode = Mode::Radius; p.radius = r; p.max_k = max_k; return p;
+  }
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+/// Neighbours of organized clouds (depth images) come from the pixel grid.
+struct OrganizedNeighborParams {
+  int window = 2;               ///< half-width of the square pixel window (2 gives 5x5).
+  float depth_jump = 4.0f;      ///< cut an edge longer than depth_jump x the point's median
+                                ///< distance to its 4-connected pixel neighbours (a depth
+                                ///< discontinuity, not the same surface).
+  void validate() const;
+};
+
+/// kNN / radius graph in CSR form: neighbours of point i are
+/// indices[offsets[i] .. offsets[i+1]), sorted by increasing distance, self excluded.
+/// Non-finite points have no neighbours and are nobody's neighbour.
+struct NeighborGraph {
+  std::vector<std::int64_t> offsets{0};  ///< size() + 1 entries.
+  std::vector<int> indices;              ///< neighbour indices.
+  std::vector<float> sq_dists;           ///< squared distances, same layout as indices.
+
+  int size() const { return static_cast<int>(offsets.size()) - 1; }
+  std::int64_t numEdges() const { return offsets.back(); }
+  int degree(int i) const { return static_cast<int>(offsets[i + 1] - offsets[i]); }
+  const int* begin(int i) const { return indices.data() + offsets[i]; }
+  const int* end(int i) const { return indices.data() + offsets[i + 1]; }
+  const float* sqDistBegin(int i) const { return sq_dists.data() + offsets[i]; }
+
+  /// The symmetric closure: j in N(i) or i in N(j). Neighbours sorted by distance.
+  NeighborGraph symmetrized() const;
+  /// Mean over points with neighbours of the distance to the nearest neighbour.
+  double meanSpacing() const;
+  /// Per point: distance to the farthest neighbour in the graph (0 if none).
+  std::vector<float> neighborhoodRadius() const;
+};
+
+/// Builds the graph with FLANN (k-d tree, exact search), in parallel over points.
+/// `threads` <= 0 uses OpenMP's default. The result does not depend on the thread count.
+NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const NeighborhoodParams& params = {},
+                                 int threads = 0);
+
+/// Neighbours of an organized cloud (width x height, row-major) from the pixel window;
+/// NaN pixels are skipped, depth discontinuities cut. At most params.k nearest are kept
+/// (all in the window if k <= 0).
+NeighborGraph buildOrganizedNeighborGraph(const Eigen::Matrix3Xf& points, int width, int height,
+                                          const OrganizedNeighborParams& params = {}, int k = 0);
+
+/// Points reordered along a Morton (Z-order) curve: order[new] = old. Used internally to make
+/// the per-point loops cache friendly on randomly ordered clouds.
+std::vector<int> mortonOrder(const Eigen::Matrix3Xf& points);
+
+}  // namespace crest

@@ -1,0 +1,236 @@
+// FLANN is used directly (single k-d tree, exact search) rather than through
+// pcl::search::KdTree: the PCL wrapper converts every query to a PointT and copies results
+// into std::vector per call, which apps/bench_neighbor_graph measures as slower.
+#include <crest/neighbor_graph.h>
+
+#include <flann/flann.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+#include <omp.h>
+
+namespace crest {
+
+void NeighborhoodParams::validate() const {
+  if (mode == Mode::Knn && k < 1)
+    throw std::invalid_argument("NeighborhoodParams.k must be >= 1 (got " + std::to_string(k) + ")");
+  if (mode == Mode::Radius && !(radius > 0.0f && std::isfinite(radius)))
+    throw std::invalid_argument("NeighborhoodParams.radius must be a positive finite number");
+  if (mode == Mode::Radius && max_k < 0)
+    throw std::invalid_argument("NeighborhoodParams.max_k must be >= 0");
+}
+
+void OrganizedNeighborParams::validate() const {
+  if (window < 1) throw std::invalid_argument("OrganizedNeighborParams.window must be >= 1");
+  if (!(depth_jump > 1.0f)) throw std::invalid_argument("OrganizedNeighborParams.depth_jump must be > 1");
+}
+
+namespace {
+
+bool finitePoint(const Eigen::Matrix3Xf& p, int i) { return p.col(i).allFinite(); }
+
+int resolveThreads(int threads) { return threads > 0 ? threads : omp_get_max_threads(); }
+
+// Per-point neighbour lists -> CSR.
+NeighborGraph fromLists(const std::vector<std::vector<std::pair<float, int>>>& lists) {
+  NeighborGraph g;
+  g.offsets.assign(lists.size() + 1, 0);
+  for (std::size_t i = 0; i < lists.size(); ++i) g.offsets[i + 1] = g.offsets[i] + lists[i].size();
+  g.indices.resize(g.offsets.back());
+  g.sq_dists.resize(g.offsets.back());
+  for (std::size_t i = 0; i < lists.size(); ++i) {
+    std::int64_t o = g.offsets[i];
+    for (const auto& [d, j] : lists[i]) {
+      g.indices[o] = j;
+      g.sq_dists[o] = d;
+      ++o;
+    }
+  }
+  return g;
+}
+
+}  // namespace
+
+std::vector<int> mortonOrder(const Eigen::Matrix3Xf& points) {
+  const int n = static_cast<int>(points.cols());
+  Eigen::Vector3f lo = Eigen::Vector3f::Constant(INFINITY), hi = Eigen::Vector3f::Constant(-INFINITY);
+  for (int i = 0; i < n; ++i)
+    if (finitePoint(points, i)) {
+      lo = lo.cwiseMin(points.col(i));
+      hi = hi.cwiseMax(points.col(i));
+    }
+  const Eigen::Vector3f ext = (hi - lo).cwiseMax(1e-30f);
+  auto spread = [](std::uint64_t v) {  // 21 bits -> every third bit
+    v &= 0x1fffff;
+    v = (v | v << 32) & 0x1f00000000ffffULL;
+    v = (v | v << 16) & 0x1f0000ff0000ffULL;
+    v = (v | v << 8) & 0x100f00f00f00f00fULL;
+    v = (v | v << 4) & 0x10c30c30c30c30c3ULL;
+    v = (v | v << 2) & 0x1249249249249249ULL;
+    return v;
+  };
+  std::vector<std::uint64_t> code(n, ~0ULL);
+  for (int i = 0; i < n; ++i) {
+    if (!finitePoint(points, i)) continue;
+    const Eigen::Vector3f q = ((points.col(i) - lo).cwiseQuotient(ext) * 2097151.0f);
+    code[i] = spread(std::uint64_t(q.x())) | spread(std::uint64_t(q.y())) << 1 | spread(std::uint64_t(q.z())) << 2;
+  }
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return code[a] < code[b]; });
+  return order;
+}
+
+NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const NeighborhoodParams& params,
+                                 int threads) {
+  params.validate();
+  const int n = static_cast<int>(points.cols());
+  // Index only finite points; FLANN's tree would be poisoned by NaN coordinates.
+  std::vector<int> finite;
+  finite.reserve(n);
+  for (int i = 0; i < n; ++i)
+    if (finitePoint(points, i)) finite.push_back(i);
+  const int nf = static_cast<int>(finite.size());
+  std::vector<std::vector<std::pair<float, int>>> lists(n);
+  if (nf < 2) return fromLists(lists);
+
+  Eigen::Matrix<float, 3, Eigen::Dynamic> data(3, nf);
+  for (int j = 0; j < nf; ++j) data.col(j) = points.col(finite[j]);
+  flann::Matrix<float> dataset(data.data(), nf, 3);
+  flann::KDTreeSingleIndex<flann::L2_Simple<float>> index(dataset, flann::KDTreeSingleIndexParams(12));
+  index.buildIndex();
+
+  // Query in Morton order: consecutive queries touch the same tree nodes.
+  const std::vector<int> order = mortonOrder(points);
+  const bool knn = params.mode == NeighborhoodParams::Mode::Knn;
+  const int want = knn ? std::min(params.k + 1, nf) : 0;
+  const float r2 = params.radius * params.radius;
+  flann::SearchParams sp(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
+
+#pragma omp parallel num_threads(resolveThreads(threads))
+  {
+    std::vector<int> idx(std::max(want, 1));
+    std::vector<float> dst(std::max(want, 1));
+    std::vector<std::vector<int>> ridx(1);
+    std::vector<std::vector<float>> rdst(1);
+#pragma omp for schedule(dynamic, 256)
+    for (int o = 0; o < n; ++o) {
+      const int i = order[o];
+      if (!finitePoint(points, i)) continue;
+      Eigen::Vector3f q = points.col(i);
+      flann::Matrix<float> query(q.data(), 1, 3);
+      auto& out = lists[i];
+      if (knn) {
+        flann::Matrix<int> mi(idx.data(), 1, want);
+        flann::Matrix<float> md(dst.data(), 1, want);
+        index.knnSearch(query, mi, md, want, sp);
+        out.reserve(want);
+        for (int t = 0; t < want; ++t) {
+          const int j = finite[idx[t]];
+          if (j != i) out.emplace_back(dst[t], j);
+        }
+        if (static_cast<int>(out.size()) == want) out.pop_back();  // self was not returned (duplicates)
+      } else {
+        index.radiusSearch(query, ridx, rdst, r2, sp);
+        for (std::size_t t = 0; t < ridx[0].size(); ++t) {
+          const int j = finite[ridx[0][t]];
+          if (j != i) out.emplace_back(rdst[0][t], j);
+        }
+        if (params.max_k > 0 && static_cast<int>(out.size()) > params.max_k) out.resize(params.max_k);
+      }
+      // Ties (duplicates, grids) in a fixed order whatever the tree did: distance, then index.
+      std::sort(out.begin(), out.end());
+    }
+  }
+  return fromLists(lists);
+}
+
+NeighborGraph buildOrganizedNeighborGraph(const Eigen::Matrix3Xf& points, int width, int height,
+                                          const OrganizedNeighborParams& params, int k) {
+  params.validate();
+  if (width <= 0 || height <= 0 || static_cast<long long>(width) * height != points.cols())
+    throw std::invalid_argument("buildOrganizedNeighborGraph: width x height does not match the point count");
+  const int n = static_cast<int>(points.cols());
+  const int w = params.window;
+  std::vector<std::vector<std::pair<float, int>>> lists(n);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (int i = 0; i < n; ++i) {
+    if (!finitePoint(points, i)) continue;
+    const int r = i / width, c = i % width;
+    // Local pixel pitch: median distance to the 4-connected finite neighbours.
+    float near4[4];
+    int m = 0;
+    const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
+    for (int t = 0; t < 4; ++t) {
+      const int rr = r + dr[t], cc = c + dc[t];
+      if (rr < 0 || rr >= height || cc < 0 || cc >= width) continue;
+      const int j = rr * width + cc;
+      if (finitePoint(points, j)) near4[m++] = (points.col(j) - points.col(i)).norm();
+    }
+    if (m == 0) continue;
+    for (int a = 1; a < m; ++a)  // insertion sort of at most 4 values
+      for (int b = a; b > 0 && near4[b] < near4[b - 1]; --b) std::swap(near4[b], near4[b - 1]);
+    const float pitch = near4[(m - 1) / 2];
+    auto& out = lists[i];
+    for (int rr = std::max(0, r - w); rr <= std::min(height - 1, r + w); ++rr)
+      for (int cc = std::max(0, c - w); cc <= std::min(width - 1, c + w); ++cc) {
+        const int j = rr * width + cc;
+        if (j == i || !finitePoint(points, j)) continue;
+        const float d2 = (points.col(j) - points.col(i)).squaredNorm();
+        const float pix = std::sqrt(float((rr - r) * (rr - r) + (cc - c) * (cc - c)));
+        const float lim = params.depth_jump * pitch * pix;
+        if (d2 <= lim * lim) out.emplace_back(d2, j);
+      }
+    std::sort(out.begin(), out.end());
+    if (k > 0 && static_cast<int>(out.size()) > k) out.resize(k);
+  }
+  return fromLists(lists);
+}
+
+NeighborGraph NeighborGraph::symmetrized() const {
+  const int n = size();
+  std::vector<std::vector<std::pair<float, int>>> lists(n);
+  for (int i = 0; i < n; ++i)
+    for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o) {
+      lists[i].emplace_back(sq_dists[o], indices[o]);
+      lists[indices[o]].emplace_back(sq_dists[o], i);
+    }
+#pragma omp parallel for schedule(dynamic, 256)
+  for (int i = 0; i < n; ++i) {
+    auto& l = lists[i];
+    std::sort(l.begin(), l.end());
+    l.erase(std::unique(l.begin(), l.end(), [](const auto& a, const auto& b) { return a.second == b.second; }),
+            l.end());
+  }
+  return fromLists(lists);
+}
+
+double NeighborGraph::meanSpacing() const {
+  double sum = 0.0;
+  std::int64_t cnt = 0;
+  for (int i = 0; i < size(); ++i)
+    if (degree(i) > 0) {
+      // Nearest non-duplicate: exact duplicates would make the spacing of a doubled cloud 0.
+      for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o)
+        if (sq_dists[o] > 0.0f) {
+          sum += std::sqrt(double(sq_dists[o]));
+          ++cnt;
+          break;
+        }
+    }
+  return cnt ? sum / cnt : 0.0;
+}
+
+std::vector<float> NeighborGraph::neighborhoodRadius() const {
+  std::vector<float> r(size(), 0.0f);
+  for (int i = 0; i < size(); ++i)
+    if (degree(i) > 0) r[i] = std::sqrt(sq_dists[offsets[i + 1] - 1]);
+  return r;
+}
+
+}  // namespace crest

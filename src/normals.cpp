@@ -1,0 +1,130 @@
+#include <crest/normals.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+
+#include <omp.h>
+
+namespace crest {
+
+int NormalResult::countValid() const {
+  return static_cast<int>(std::count(valid.begin(), valid.end(), std::uint8_t(1)));
+}
+
+NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                int min_neighbors, int threads) {
+  const int n = static_cast<int>(points.cols());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  NormalResult r;
+  r.normals.setConstant(3, n, nan);
+  r.surface_variation.setConstant(n, nan);
+  r.valid.assign(n, 0);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads > 0 ? threads : omp_get_max_threads())
+  for (int i = 0; i < n; ++i) {
+    if (graph.degree(i) < min_neighbors || !points.col(i).allFinite()) continue;
+    // Centred in double around p itself: float covariances of far-from-origin scans lose digits.
+    const Eigen::Vector3d p = points.col(i).cast<double>();
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    const int m = graph.degree(i) + 1;
+    for (const int* j = graph.begin(i); j != graph.end(i); ++j) {
+      const Eigen::Vector3d d = points.col(*j).cast<double>() - p;
+      mean += d;
+      cov.noalias() += d * d.transpose();
+    }
+    mean /= m;
+    cov = cov / m - mean * mean.transpose();
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    const Eigen::Vector3d ev = es.eigenvalues();
+    const double tr = ev.sum();
+    if (!(tr > 0.0) || !(ev(1) > 1e-12 * tr)) continue;  // all identical or collinear
+    r.normals.col(i) = es.eigenvectors().col(0).normalized().cast<float>();
+    r.surface_variation[i] = static_cast<float>(std::max(0.0, ev(0)) / tr);
+    r.valid[i] = 1;
+  }
+  return r;
+}
+
+void orientTowardsViewpoint(const Eigen::Matrix3Xf& points, const Eigen::Vector3f& viewpoint,
+                            Eigen::Matrix3Xf& normals) {
+  for (int i = 0; i < points.cols(); ++i)
+    if (normals.col(i).dot(viewpoint - points.col(i)) < 0.0f) normals.col(i) *= -1.0f;
+}
+
+void orientByFaces(const Eigen::Matrix3Xf& points, const std::vector<std::array<int, 3>>& triangles,
+                   Eigen::Matrix3Xf& normals) {
+  Eigen::Matrix3Xd acc = Eigen::Matrix3Xd::Zero(3, points.cols());
+  for (const auto& t : triangles) {
+    // Cross product length = twice the area: an area-weighted vote.
+    const Eigen::Vector3d a = points.col(t[0]).cast<double>(), b = points.col(t[1]).cast<double>(),
+                          c = points.col(t[2]).cast<double>();
+    const Eigen::Vector3d fn = (b - a).cross(c - a);
+    for (int v : t) acc.col(v) += fn;
+  }
+  for (int i = 0; i < points.cols(); ++i)
+    if (normals.col(i).allFinite() && normals.col(i).cast<double>().dot(acc.col(i)) < 0.0) normals.col(i) *= -1.0f;
+}
+
+void orientByPropagation(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                         Eigen::Matrix3Xf& normals) {
+  const NeighborGraph sym = graph.symmetrized();
+  const int n = sym.size();
+  std::vector<char> done(n, 0);
+  std::vector<int> component;
+  // Prim's algorithm on weight 1 - |n_i . n_j|: propagate across nearly parallel normals first,
+  // so a flip decision is never taken across a sharp edge when a smooth path exists.
+  using Item = std::pair<float, std::pair<int, int>>;  // weight, (node, parent)
+  for (int seed = 0; seed < n; ++seed) {
+    if (done[seed] || !normals.col(seed).allFinite()) continue;
+    component.clear();
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+    heap.push({0.0f, {seed, -1}});
+    while (!heap.empty()) {
+      const auto [w, np] = heap.top();
+      heap.pop();
+      const auto [v, parent] = np;
+      if (done[v]) continue;
+      done[v] = 1;
+      if (parent >= 0 && normals.col(v).dot(normals.col(parent)) < 0.0f) normals.col(v) *= -1.0f;
+      component.push_back(v);
+      for (const int* j = sym.begin(v); j != sym.end(v); ++j)
+        if (!done[*j] && normals.col(*j).allFinite())
+          heap.push({1.0f - std::abs(normals.col(v).dot(normals.col(*j))), {*j, v}});
+    }
+    // Outward for the component: sum of n . (p - c) is 3 x enclosed volume for a closed
+    // surface sampled uniformly (divergence theorem), so its sign says in or out; it is a
+    // sum over all points, so a few noisy normals cannot decide it.
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int v : component) c += points.col(v).cast<double>();
+    c /= double(component.size());
+    double s = 0.0;
+    for (int v : component) s += normals.col(v).cast<double>().dot(points.col(v).cast<double>() - c);
+    if (s < 0.0)
+      for (int v : component) normals.col(v) *= -1.0f;
+  }
+}
+
+NormalResult estimateNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                             const NormalParams& params, const std::vector<std::array<int, 3>>* triangles) {
+  NormalResult r = estimatePcaNormals(points, graph, params.min_neighbors, params.threads);
+  using O = NormalParams::Orientation;
+  O mode = params.orientation;
+  if (mode == O::Auto)
+    mode = params.has_viewpoint ? O::Viewpoint : (triangles && !triangles->empty()) ? O::Faces : O::Mst;
+  switch (mode) {
+    case O::Viewpoint: orientTowardsViewpoint(points, params.viewpoint, r.normals); break;
+    case O::Faces:
+      if (triangles) orientByFaces(points, *triangles, r.normals);
+      break;
+    case O::Mst: orientByPropagation(points, graph, r.normals); break;
+    case O::None:
+    case O::Auto: break;
+  }
+  return r;
+}
+
+}  // namespace crest

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.16)
+project(crest_consumer C CXX)
+find_package(crest REQUIRED)
+add_executable(crest_consumer main.cpp)
+target_link_libraries(crest_consumer PRIVATE crest::crest)

@@ -1,0 +1,1 @@
+// Keeps crest_test_support non-empty before the first helper lands.
