@@ -1,0 +1,63 @@
+// The curvature pipeline in one call: neighbour graph -> oriented normals -> estimator. This is
+// what `crest curvature` and the crest-line stage run; each stage can also be called alone
+// (buildNeighborGraph, estimateNormals, estimateJetCurvature).
+#pragma once
+
+#include <crest/curvature_field.h>
+#include <crest/jet_fit.h>
+#include <crest/neighbor_graph.h>
+#include <crest/normals.h>
+#include <crest/progress.h>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace crest {
+
+enum class CurvatureMethod {
+  Jet,     ///< robust osculating jets (default, most accurate)
+  Tensor,  ///< curvature tensor from normal differences
+  Focal,   ///< focal surfaces on the kNN-graph Laplacian (fastest)
+};
+const char* toString(CurvatureMethod m);
+/// "jet" | "tensor" | "focal"; throws std::invalid_argument otherwise.
+CurvatureMethod curvatureMethodFromString(const char* name);
+
+struct CurvatureParams {
+  CurvatureMethod method = CurvatureMethod::Jet;
+  /// The graph every stage reads. 20 nearest neighbours: enough for PCA normals and the first
+  /// jet scale; the jet estimator grows larger neighbourhoods through the graph rings itself.
+  NeighborhoodParams neighborhood = NeighborhoodParams::knn(20);
+  JetParams jet;         ///< used when method == Jet
+  NormalParams normals;  ///< orientation of the normal guesses (viewpoint taken from the input)
+  int threads = 0;       ///< <= 0: OpenMP default; results do not depend on it
+  ProgressCallback progress;  ///< stage names "neighbors", "normals", "curvature"
+};
+
+/// What the pipeline reads. Only `points` is required.
+struct CurvatureInput {
+  const Eigen::Matrix3Xf* points = nullptr;
+  /// Organized cloud (depth image, row-major) if height > 1 and width x height == points:
+  /// neighbours come from the pixel grid (buildOrganizedNeighborGraph).
+  int width = 0, height = 1;
+  bool has_viewpoint = false;           ///< sensor origin known: orient normals towards it
+  Eigen::Vector3f viewpoint{0, 0, 0};
+  const std::vector<std::array<int, 3>>* triangles = nullptr;  ///< faces of a soup (orientation)
+  const Eigen::Matrix3Xf* normals = nullptr;  ///< normals from the file: orientation guess
+};
+
+struct CurvatureResult {
+  NeighborGraph graph;    ///< input order
+  NormalResult normals;   ///< the oriented PCA normals the estimator started from
+  CurvatureField field;   ///< per point, input order
+  std::vector<std::pair<std::string, double>> stage_seconds;  ///< wall time per stage
+};
+
+/// Runs the pipeline. Throws std::invalid_argument on bad parameters or a missing input.
+CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams& params = {});
+
+}  // namespace crest

@@ -1,0 +1,118 @@
+// Robust osculating-jet fitting: principal curvatures, directions and extremalities per point.
+//
+// In a local frame (u, v, n) at p a bivariate polynomial height z(x, y) of degree 2, 3 or 4 is
+// fitted to the neighbours (Cazals & Pouget, "Estimating differential quantities using
+// polynomial fitting of osculating jets", CAGD 2005), with the coordinates scaled by the
+// neighbourhood radius for conditioning and the constant and linear terms fitted too; the fit is
+// repeated once in the frame of the fitted normal. Outliers are handled by iteratively
+// reweighted least squares with an M-estimator and a median-absolute-deviation scale
+// (Kalogerakis, Simari, Nowrouzezahrai, Singh, "Robust statistical estimation of curvature on
+// discretized surfaces", SGP 2007), plus the adjacent-normal filter.
+//
+// The differential quantities are taken exactly at the projection of p onto the fitted surface:
+// the polynomial is re-expressed (implicit function theorem) in the Monge frame of that point, so
+// a residual tilt of the fitting frame does not leak into k or e.
+//
+// \note Sign conventions (DESIGN.md): outward normals, convex positive (sphere k = +1/R),
+//       k_max >= k_min, t_max x t_min = normal, e_max = dk_max/ds along the stored t_max,
+//       e_min = dk_min/ds along the stored t_min (flip t, flip e).
+#pragma once
+
+#include <crest/curvature_field.h>
+#include <crest/neighbor_graph.h>
+#include <crest/progress.h>
+
+#include <Eigen/Core>
+
+#include <limits>
+
+namespace crest {
+
+/// M-estimator of the IRLS loop. Weights w(r / s) with s the MAD residual scale.
+enum class RobustLoss {
+  None,    ///< plain least squares
+  Huber,   ///< convex, w = min(1, c/|u|), c = 1.345 by default
+  Tukey,   ///< biweight, redescending, w = (1 - (u/c)^2)^2 for |u| < c, c = 4.685 by default
+  Welsch,  ///< w = exp(-(u/c)^2), c = 2.985 by default
+};
+const char* toString(RobustLoss loss);
+/// "none" | "huber" | "tukey" | "welsch"; throws std::invalid_argument otherwise.
+RobustLoss robustLossFromString(const char* name);
+
+struct JetParams {
+  /// Polynomial degree 2, 3 or 4. Degree 2 gives no extremalities (e is NaN). With degree 4 the
+  /// curvature error is O(r^3) instead of O(r^2) and e is O(r^2) instead of O(r): the default,
+  /// because neighbourhoods of 20+ points always have the 15 samples it needs; points with fewer
+  /// samples fall back to degree 3.
+  int degree = 4;
+  /// IRLS M-estimator; Tukey measured best on noisy samples with outliers (tests/test_jet_accuracy).
+  RobustLoss robust = RobustLoss::Tukey;
+  /// Tuning constant c of the loss in units of the residual scale; <= 0 picks the classic 95 %
+  /// efficiency value of the loss (1.345 Huber, 4.685 Tukey, 2.985 Welsch).
+  double robust_constant = 0.0;
+  /// IRLS iterations per frame at most (the first solve is plain least squares).
+  int max_iterations = 8;
+  /// IRLS stops when no coefficient changes by more than tolerance (scaled units, so this is
+  /// relative to the neighbourhood radius).
+  double tolerance = 1e-4;
+  /// Lower bound of the residual scale, relative to the neighbourhood radius: on exact data the
+  /// MAD is ~0 and every weight would collapse onto the few points the polynomial fits best.
+  double scale_floor = 1e-3;
+  /// Drop neighbours whose guessed normal makes an obtuse angle with the centre's (the other
+  /// side of a thin sheet, or a badly oriented outlier). Needs neighbour normals.
+  bool adjacent_normal_filter = true;
+  /// Per-point scale selection: neighbourhoods are gathered from the graph rings up to
+  /// max_neighbors points and the fit size is chosen per point from nested fits by the
+  /// intersection-of-confidence-intervals rule (bias grows with the radius, noise shrinks).
+  bool adaptive_scale = true;
+  /// Adaptive scale: the smallest and largest neighbourhood size tried.
+  int min_neighbors = 20;
+  int max_neighbors = 160;
+  /// Adaptive scale: width of the confidence intervals in standard deviations.
+  double ici_gamma = 2.0;
+  /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
+  double max_condition = 1e7;
+
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+/// One point's fit.
+struct JetFit {
+  // Every float starts NaN: a failed fit never reads as a silent zero.
+  Eigen::Vector3f origin = nan3();  ///< projection of p onto the fitted surface (where k, e are taken)
+  Eigen::Vector3f normal = nan3();  ///< refined unit normal, on the side of the normal guess
+  Eigen::Vector3f t_max = nan3(), t_min = nan3();  ///< unit principal directions, t_max x t_min = normal
+  float k_max = nanf(), k_min = nanf();  ///< principal curvatures, k_max >= k_min
+  float e_max = nanf(), e_min = nanf();  ///< dk_max/ds along t_max, dk_min/ds along t_min
+  float b1 = nanf(), b2 = nanf();  ///< dk_max/ds along t_min, dk_min/ds along t_max (mixed cubic terms)
+  float residual = nanf();         ///< robust residual scale (length units, 1.4826 x MAD)
+  int samples = 0;               ///< samples in the final fit (neighbours kept + p)
+  int inliers = 0;               ///< samples with IRLS weight >= 0.5
+  int degree = 0;                ///< degree actually fitted
+  float condition = nanf();      ///< condition number of the scaled Vandermonde matrix
+  float radius = nanf();         ///< neighbourhood radius used (farthest sample from p)
+  EstimateQuality quality = EstimateQuality::FitFailed;
+  bool ok() const { return quality == EstimateQuality::Ok; }
+  static float nanf() { return std::numeric_limits<float>::quiet_NaN(); }
+  static Eigen::Vector3f nan3() { return Eigen::Vector3f::Constant(nanf()); }
+};
+
+/// Fits one point. `neighbors` (3 x N, p excluded or included: exact copies of p are skipped)
+/// are sorted by increasing distance if adaptive scale is wanted; `normal_guess` orients the
+/// result (if it is not finite a PCA normal is used, sign arbitrary). `neighbor_normals`
+/// (3 x N, optional) feeds the adjacent-normal filter. No adaptive scale here: the fit uses all
+/// given neighbours (see estimateJetCurvature for the per-point scale selection).
+JetFit fitJet(const Eigen::Vector3f& p, const Eigen::Ref<const Eigen::Matrix3Xf>& neighbors,
+              const Eigen::Vector3f& normal_guess, const JetParams& params = {},
+              const Eigen::Matrix3Xf* neighbor_normals = nullptr);
+
+/// Per-point jets over a cloud. Neighbourhoods come from `graph` (with adaptive_scale, grown
+/// through its rings up to params.max_neighbors points); `normal_guess` (3 x N, NaN allowed)
+/// orients and seeds each fit. Parallel over points; the result does not depend on `threads`
+/// (<= 0: OpenMP default). Column i of the result belongs to point i.
+CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                    const Eigen::Matrix3Xf& normal_guess, const JetParams& params = {},
+                                    int threads = 0, const ProgressCallback& progress = {});
+
+}  // namespace crest

@@ -1,0 +1,331 @@
+// The per-point jet kernel: weighted polynomial height fit with IRLS, a refit in the frame of
+// the fitted normal, and the exact Monge quantities at the projection of p (implicit function
+// theorem, as in Cazals & Pouget's Monge_via_jet_fitting, re-derived for our sign convention).
+// Pure functions over small Eigen types; the caller owns the workspace so nothing allocates
+// per point once the buffers have grown.
+#pragma once
+
+#include <crest/jet_fit.h>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace crest {
+namespace detail {
+
+constexpr int kMaxJetCoeffs = 15;  // degree 4
+using CoeffVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxJetCoeffs, 1>;
+using CoeffMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxJetCoeffs, kMaxJetCoeffs>;
+
+inline int jetCoeffCount(int degree) { return (degree + 1) * (degree + 2) / 2; }
+/// Index of monomial x^a y^b in our ordering (by total degree, then decreasing power of x).
+inline int jetIndex(int a, int b) { const int d = a + b; return d * (d + 1) / 2 + b; }
+
+/// Residual scale and weights of the M-estimators (u = r / scale).
+inline double robustConstant(RobustLoss loss, double c) {
+  if (c > 0.0) return c;
+  switch (loss) {
+    case RobustLoss::Huber: return 1.345;
+    case RobustLoss::Tukey: return 4.685;
+    case RobustLoss::Welsch: return 2.985;
+    case RobustLoss::None: break;
+  }
+  return 1.0;
+}
+inline double robustWeight(RobustLoss loss, double u) {
+  const double a = std::abs(u);
+  switch (loss) {
+    case RobustLoss::None: return 1.0;
+    case RobustLoss::Huber: return a <= 1.0 ? 1.0 : 1.0 / a;
+    case RobustLoss::Tukey: { if (a >= 1.0) return 0.0; const double t = 1.0 - a * a; return t * t; }
+    case RobustLoss::Welsch: return std::exp(-a * a);
+  }
+  return 1.0;
+}
+
+/// Orthonormal (u, v) with u x v = n.
+inline void tangentFrame(const Eigen::Vector3d& n, Eigen::Vector3d& u, Eigen::Vector3d& v) {
+  const Eigen::Vector3d a = std::abs(n.x()) < 0.6 ? Eigen::Vector3d::UnitX()
+                            : std::abs(n.y()) < 0.6 ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ();
+  u = n.cross(a).normalized();
+  v = n.cross(u);
+  u = v.cross(n);  // re-orthogonalise; (u, v, n) right-handed
+}
+
+/// The Monge data of a fit, in its own tangent basis (m1, m2) with m1 x m2 = normal:
+/// shape operator W (convex positive) and the cubic c(a,b,c) = d^3 k / ... as the fully
+/// symmetric tensor with entries c111, c112, c122, c222 (graphics sign: e along t = -h_ttt).
+struct MongeData {
+  Eigen::Vector3d origin, normal, m1, m2;
+  Eigen::Matrix2d W;
+  double c111 = 0, c112 = 0, c122 = 0, c222 = 0;
+  bool has_cubic = false;
+  /// Cubic form evaluated on tangent 2-vectors.
+  double cubic(const Eigen::Vector2d& a, const Eigen::Vector2d& b, const Eigen::Vector2d& c) const {
+    // symmetric trilinear form from its 4 distinct entries
+    const double t111 = c111, t112 = c112, t122 = c122, t222 = c222;
+    double s = 0.0;
+    const double A[2] = {a.x(), a.y()}, B[2] = {b.x(), b.y()}, C[2] = {c.x(), c.y()};
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) {
+          const int ones = i + j + k;  // number of "2" indices
+          const double t = ones == 0 ? t111 : ones == 1 ? t112 : ones == 2 ? t122 : t222;
+          s += t * A[i] * B[j] * C[k];
+        }
+    return s;
+  }
+};
+
+/// Per-thread buffers.
+struct JetWorkspace {
+  Eigen::Matrix3Xd d;          // samples relative to p (world axes)
+  Eigen::MatrixXd A, Aw;       // scaled Vandermonde rows, weighted copy
+  Eigen::VectorXd z, w, r;     // heights, weights, residuals
+  std::vector<double> tmp;     // median scratch
+};
+
+struct PolyFit {
+  CoeffVec c;            // coefficients in scaled units
+  double scale = 0.0;    // robust residual scale (scaled units)
+  double condition = 0.0;
+  int inliers = 0;
+  bool ok = false;
+  CoeffVec var_diag;     // diagonal of (A^T W A)^-1 (for standard deviations)
+};
+
+/// Weighted least squares + IRLS on the rows of ws.A / ws.z (n rows, m columns); ws.w holds
+/// the starting weights (0 = excluded for good).
+inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov) {
+  PolyFit f;
+  const double cst = robustConstant(prm.robust, prm.robust_constant);
+  Eigen::VectorXd w0 = ws.w.head(n);  // mask of admissible samples
+  CoeffMat M(m, m);
+  CoeffVec b(m), c_old(m);
+  c_old.setZero();
+  Eigen::LDLT<CoeffMat> ldlt;
+  const int iters = prm.robust == RobustLoss::None ? 1 : std::max(1, prm.max_iterations + 1);
+  int admissible = 0;
+  for (int i = 0; i < n; ++i) admissible += w0[i] > 0.0;
+  if (admissible < m) return f;
+  for (int it = 0; it < iters; ++it) {
+    ws.Aw.resize(n, m);
+    ws.Aw.noalias() = ws.w.head(n).asDiagonal() * ws.A.topLeftCorner(n, m);
+    M.noalias() = ws.Aw.transpose() * ws.A.topLeftCorner(n, m);
+    b.noalias() = ws.Aw.transpose() * ws.z.head(n);
+    ldlt.compute(M);
+    if (ldlt.info() != Eigen::Success) return f;
+    f.c = ldlt.solve(b);
+    if (!f.c.allFinite()) return f;
+    ws.r.resize(n);
+    ws.r.noalias() = ws.z.head(n) - ws.A.topLeftCorner(n, m) * f.c;
+    // MAD over the admissible samples (outliers included: that is what makes it robust).
+    int k = 0;
+    ws.tmp.resize(n);
+    for (int i = 0; i < n; ++i)
+      if (w0[i] > 0.0) ws.tmp[k++] = std::abs(ws.r[i]);
+    const int h = k / 2;
+    std::nth_element(ws.tmp.begin(), ws.tmp.begin() + h, ws.tmp.begin() + k);
+    double med = ws.tmp[h];
+    if (k % 2 == 0 && h > 0) med = 0.5 * (med + *std::max_element(ws.tmp.begin(), ws.tmp.begin() + h));
+    // LS residuals are smaller than the noise by sqrt((n - m) / n): undo it so the scale is a
+    // noise estimate.
+    const double dof = k > m ? std::sqrt(double(k) / double(k - m)) : 1.0;
+    f.scale = 1.4826 * med * dof;
+    if (prm.robust == RobustLoss::None) break;
+    const double converged = it > 0 ? (f.c - c_old).cwiseAbs().maxCoeff() : INFINITY;
+    if (converged < prm.tolerance) break;
+    c_old = f.c;
+    if (it + 1 == iters) break;
+    const double s = std::max(f.scale, prm.scale_floor) * cst;
+    int live = 0;
+    for (int i = 0; i < n; ++i) {
+      ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / s) : 0.0;
+      live += ws.w[i] > 1e-3;
+    }
+    if (live < m + 1) {  // the loss rejected too much: keep the last solution
+      for (int i = 0; i < n; ++i) ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / (3.0 * s)) : 0.0;
+    }
+  }
+  f.inliers = 0;
+  for (int i = 0; i < n; ++i) f.inliers += ws.w[i] >= 0.5;
+  // Condition number of the (weighted) scaled Vandermonde matrix = sqrt of that of M.
+  Eigen::SelfAdjointEigenSolver<CoeffMat> es(M, Eigen::EigenvaluesOnly);
+  const double lmin = es.eigenvalues()(0), lmax = es.eigenvalues()(m - 1);
+  f.condition = lmin > 0.0 ? std::sqrt(lmax / lmin) : INFINITY;
+  if (want_cov) {
+    CoeffMat I = CoeffMat::Identity(m, m);
+    f.var_diag = ldlt.solve(I).diagonal();
+  }
+  f.ok = true;
+  return f;
+}
+
+/// Fills ws.A / ws.z with the scaled monomials of the samples in frame (u, v, n).
+inline void buildRows(JetWorkspace& ws, int n, int degree, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                      const Eigen::Vector3d& nn, double inv_h) {
+  const int m = jetCoeffCount(degree);
+  ws.A.resize(std::max<Eigen::Index>(ws.A.rows(), n), kMaxJetCoeffs);
+  ws.z.resize(std::max<Eigen::Index>(ws.z.size(), n));
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = ws.d.col(i) * inv_h;
+    const double x = d.dot(u), y = d.dot(v);
+    ws.z[i] = d.dot(nn);
+    double px[5] = {1, x, x * x, x * x * x, x * x * x * x};
+    double py[5] = {1, y, y * y, y * y * y, y * y * y * y};
+    int c = 0;
+    for (int t = 0; t <= degree; ++t)
+      for (int bb = 0; bb <= t; ++bb) ws.A(i, c++) = px[t - bb] * py[bb];
+    (void)m;
+  }
+}
+
+/// Monge quantities at (0, 0, f(0,0)) of the graph Z = f(X, Y) (scaled by h) in frame
+/// (u, v, n) at p: re-expressed in the Monge frame of that point by the implicit function
+/// theorem, so the (small) residual gradient is accounted for exactly.
+inline MongeData mongeFromPoly(const CoeffVec& c, int degree, const Eigen::Vector3d& p, const Eigen::Vector3d& u,
+                               const Eigen::Vector3d& v, const Eigen::Vector3d& n, double h) {
+  MongeData md;
+  const double fx = c[1], fy = c[2];
+  const double fxx = 2 * c[3], fxy = c[4], fyy = 2 * c[5];
+  double f3[2][2][2] = {};
+  if (degree >= 3) {
+    const double fxxx = 6 * c[6], fxxy = 2 * c[7], fxyy = 2 * c[8], fyyy = 6 * c[9];
+    f3[0][0][0] = fxxx;
+    f3[0][0][1] = f3[0][1][0] = f3[1][0][0] = fxxy;
+    f3[0][1][1] = f3[1][0][1] = f3[1][1][0] = fxyy;
+    f3[1][1][1] = fyyy;
+  }
+  // F(X,Y,Z) = Z - f(X,Y): gradient (-fx, -fy, 1); its Hessian and third derivatives live in
+  // the XY block only.
+  const Eigen::Vector3d grad(-fx, -fy, 1.0);
+  const double g = grad.norm();
+  const Eigen::Vector3d e3 = grad / g;
+  const Eigen::Vector3d e1 = Eigen::Vector3d(1.0, 0.0, fx).normalized();
+  const Eigen::Vector3d e2 = e3.cross(e1);
+  const Eigen::Vector3d E[3] = {e1, e2, e3};
+  auto G2 = [&](int a, int b) {
+    const double ax = E[a].x(), ay = E[a].y(), bx = E[b].x(), by = E[b].y();
+    return -(fxx * ax * bx + fxy * (ax * by + ay * bx) + fyy * ay * by);
+  };
+  auto G3 = [&](int a, int b, int cc) {
+    const double A[2] = {E[a].x(), E[a].y()}, B[2] = {E[b].x(), E[b].y()}, C[2] = {E[cc].x(), E[cc].y()};
+    double s = 0.0;
+    for (int i = 0; i < 2; ++i)
+      for (int j = 0; j < 2; ++j)
+        for (int k = 0; k < 2; ++k) s += f3[i][j][k] * A[i] * B[j] * C[k];
+    return -s;
+  };
+  double h2[2][2];
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) h2[a][b] = -G2(a, b) / g;
+  // Height h over the Monge tangent plane: h_ab = -G_ab / |grad F|,
+  // h_abc = -(G_abc + G_a3 h_bc + G_b3 h_ac + G_c3 h_ab) / |grad F|.
+  auto h3 = [&](int a, int b, int cc) {
+    return -(G3(a, b, cc) + G2(a, 2) * h2[b][cc] + G2(b, 2) * h2[a][cc] + G2(cc, 2) * h2[a][b]) / g;
+  };
+  // Convex positive with the normal pointing away from the bend: W = -Hess h.
+  md.W << -h2[0][0], -h2[0][1], -h2[1][0], -h2[1][1];
+  md.W /= h;
+  if (degree >= 3) {
+    const double s = 1.0 / (h * h);
+    md.c111 = -h3(0, 0, 0) * s;
+    md.c112 = -h3(0, 0, 1) * s;
+    md.c122 = -h3(0, 1, 1) * s;
+    md.c222 = -h3(1, 1, 1) * s;
+    md.has_cubic = true;
+  }
+  auto world = [&](const Eigen::Vector3d& l) { return (l.x() * u + l.y() * v + l.z() * n).eval(); };
+  md.origin = p + h * c[0] * n;
+  md.normal = world(e3).normalized();
+  md.m1 = world(e1).normalized();
+  md.m2 = md.normal.cross(md.m1);
+  return md;
+}
+
+/// Principal curvatures, directions and extremalities from Monge data.
+inline void principalFromMonge(const MongeData& md, JetFit& out) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(md.W);
+  const Eigen::Vector2d tmax2 = es.eigenvectors().col(1);
+  const Eigen::Vector2d tmin2(-tmax2.y(), tmax2.x());
+  out.k_max = static_cast<float>(es.eigenvalues()(1));
+  out.k_min = static_cast<float>(es.eigenvalues()(0));
+  out.normal = md.normal.cast<float>();
+  out.t_max = (tmax2.x() * md.m1 + tmax2.y() * md.m2).normalized().cast<float>();
+  out.t_min = (tmin2.x() * md.m1 + tmin2.y() * md.m2).normalized().cast<float>();
+  out.origin = md.origin.cast<float>();
+  if (md.has_cubic) {
+    out.e_max = static_cast<float>(md.cubic(tmax2, tmax2, tmax2));
+    out.e_min = static_cast<float>(md.cubic(tmin2, tmin2, tmin2));
+    out.b1 = static_cast<float>(md.cubic(tmax2, tmax2, tmin2));
+    out.b2 = static_cast<float>(md.cubic(tmax2, tmin2, tmin2));
+  } else {
+    out.e_max = out.e_min = out.b1 = out.b2 = std::numeric_limits<float>::quiet_NaN();
+  }
+}
+
+/// Result of the two-frame fit of one neighbourhood (the samples in ws.d, first n columns).
+struct JetCore {
+  MongeData monge;
+  PolyFit fit;
+  int degree = 0;
+  double h = 0.0;
+  EstimateQuality quality = EstimateQuality::FitFailed;
+};
+
+/// ws.d holds n samples relative to p (p itself included as a zero column, or not), ws.w their
+/// admissibility (1 or 0). n0 is the unit normal guess.
+inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& n0,
+                          const JetParams& prm, bool want_cov) {
+  JetCore jc;
+  int admissible = 0;
+  double h = 0.0;
+  for (int i = 0; i < n; ++i)
+    if (ws.w[i] > 0.0) {
+      ++admissible;
+      h = std::max(h, ws.d.col(i).norm());
+    }
+  int degree = prm.degree;
+  // Degree 4 needs a clear surplus of samples over its 15 unknowns, or the quartic fits noise.
+  if (degree == 4 && admissible < 24) degree = 3;
+  if (admissible < jetCoeffCount(degree) || !(h > 0.0)) {
+    jc.quality = EstimateQuality::TooFewNeighbors;
+    return jc;
+  }
+  const int m = jetCoeffCount(degree);
+  const Eigen::VectorXd w_start = ws.w.head(n);
+  Eigen::Vector3d u, v, nn = n0;
+  tangentFrame(nn, u, v);
+  buildRows(ws, n, degree, u, v, nn, 1.0 / h);
+  PolyFit f = irlsFit(ws, n, m, prm, false);
+  if (!f.ok) return jc;
+  // Refit once in the frame of the fitted normal (less tilt, better-posed height function),
+  // warm-started from the weights found so far.
+  const Eigen::Vector3d nl(-f.c[1], -f.c[2], 1.0);
+  nn = (nl.x() * u + nl.y() * v + nl.z() * nn).normalized();
+  tangentFrame(nn, u, v);
+  buildRows(ws, n, degree, u, v, nn, 1.0 / h);
+  // Keep excluded samples excluded, but give the others a fresh chance: the frame changed.
+  for (int i = 0; i < n; ++i) ws.w[i] = w_start[i] > 0.0 ? std::max(ws.w[i], 1e-3) : 0.0;
+  f = irlsFit(ws, n, m, prm, want_cov);
+  if (!f.ok) return jc;
+  jc.fit = f;
+  jc.degree = degree;
+  jc.h = h;
+  if (!(f.condition <= prm.max_condition)) {
+    jc.quality = EstimateQuality::IllConditioned;
+    return jc;
+  }
+  jc.monge = mongeFromPoly(f.c, degree, p, u, v, nn, h);
+  jc.quality = EstimateQuality::Ok;
+  return jc;
+}
+
+}  // namespace detail
+}  // namespace crest

@@ -1,0 +1,158 @@
+// The per-point jet kernel against exact Monge patches:
+// z = -1/2 (k1 x^2 + k2 y^2) - 1/6 (e1 x^3 + 3 b1 x^2 y + 3 b2 x y^2 + e2 y^3) - q x^2 y^2 / 4
+// with the normal +z, so (convex positive) k_max = k1 along +x, k_min = k2 along +y,
+// e_max = e1, e_min = e2 at the origin. Patches are rotated and moved so no axis is special.
+#include <crest/jet_fit.h>
+
+#include "detail/jet_kernel.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <random>
+
+namespace {
+
+struct Patch {
+  double k1 = 1.0, k2 = 0.3, e1 = 0.5, b1 = 0.2, b2 = -0.1, e2 = 0.3, q = 0.4;
+  double z(double x, double y) const {
+    return -0.5 * (k1 * x * x + k2 * y * y) - (e1 * x * x * x + 3 * b1 * x * x * y + 3 * b2 * x * y * y + e2 * y * y * y) / 6.0 -
+           q * x * x * y * y / 4.0;
+  }
+};
+
+struct Sampled {
+  Eigen::Vector3f p, n;
+  Eigen::Matrix3Xf nbrs;
+  Eigen::Matrix3d R;
+};
+
+// count samples uniform in a disk of radius rd around the origin (plus the origin itself as p),
+// rotated by a random rotation R and shifted; noise along z.
+Sampled samplePatch(const Patch& s, int count, double rd, double noise, double outliers, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  std::normal_distribution<double> G(0.0, 1.0);
+  Sampled out;
+  out.R = Eigen::Quaterniond(G(rng), G(rng), G(rng), G(rng)).normalized().toRotationMatrix();
+  const Eigen::Vector3d shift(3.0, -2.0, 5.0);
+  out.nbrs.resize(3, count);
+  int k = 0;
+  while (k < count) {
+    const double x = U(rng) * rd, y = U(rng) * rd;
+    if (x * x + y * y > rd * rd) continue;
+    double z = s.z(x, y) + noise * G(rng);
+    if (U(rng) * 0.5 + 0.5 < outliers) z += (U(rng) > 0 ? 1 : -1) * rd * (0.3 + 0.3 * (U(rng) + 1));
+    out.nbrs.col(k++) = (out.R * Eigen::Vector3d(x, y, z) + shift).cast<float>();
+  }
+  out.p = shift.cast<float>();
+  out.n = (out.R * Eigen::Vector3d::UnitZ()).cast<float>();
+  return out;
+}
+
+double angleDeg(const Eigen::Vector3f& a, const Eigen::Vector3d& b) {
+  return std::acos(std::min(1.0, std::abs(double(a.normalized().cast<double>().dot(b))))) * 180.0 / M_PI;
+}
+
+TEST(JetFit, ExactMongePatchSignsAndValues) {
+  const Patch s;
+  crest::JetParams prm;
+  prm.robust = crest::RobustLoss::None;
+  for (int deg : {3, 4}) {
+    prm.degree = deg;
+    const Sampled smp = samplePatch(s, 60, 0.15, 0.0, 0.0, 3u + deg);
+    // A tilted guess: the fit must find the true normal.
+    const Eigen::Vector3f guess = (smp.n + 0.1f * smp.R.col(0).cast<float>()).normalized();
+    const crest::JetFit f = crest::fitJet(smp.p, smp.nbrs, guess, prm);
+    ASSERT_TRUE(f.ok()) << crest::toString(f.quality);
+    const double tol_k = deg == 4 ? 2e-4 : 5e-3;
+    EXPECT_NEAR(f.k_max, s.k1, tol_k) << "degree " << deg;
+    EXPECT_NEAR(f.k_min, s.k2, tol_k) << "degree " << deg;
+    EXPECT_LT(angleDeg(f.normal, smp.R.col(2)), 0.05);
+    EXPECT_GT(f.normal.dot(smp.n), 0.99f);
+    EXPECT_LT(angleDeg(f.t_max, smp.R.col(0)), deg == 4 ? 0.05 : 1.0);
+    EXPECT_NEAR(f.t_max.cross(f.t_min).dot(f.normal), 1.0f, 1e-5f);
+    // e follows the stored orientation of t.
+    const float sx = f.t_max.dot(smp.R.col(0).cast<float>()) > 0 ? 1.f : -1.f;
+    const float sy = f.t_min.dot(smp.R.col(1).cast<float>()) > 0 ? 1.f : -1.f;
+    const double tol_e = deg == 4 ? 0.01 : 0.1;
+    EXPECT_NEAR(sx * f.e_max, s.e1, tol_e) << "degree " << deg;
+    EXPECT_NEAR(sy * f.e_min, s.e2, tol_e) << "degree " << deg;
+  }
+}
+
+TEST(JetFit, SphereIsConvexPositiveWithOutwardNormal) {
+  const double R = 2.0;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> G(0.0, 1.0);
+  Eigen::Matrix3Xf nb(3, 40);
+  for (int i = 0; i < 40; ++i) {
+    Eigen::Vector3d d(G(rng) * 0.1, G(rng) * 0.1, 1.0);
+    nb.col(i) = (R * d.normalized()).cast<float>();
+  }
+  const Eigen::Vector3f p(0, 0, float(R));
+  crest::JetFit f = crest::fitJet(p, nb, Eigen::Vector3f(0, 0, 1));
+  ASSERT_TRUE(f.ok());
+  EXPECT_NEAR(f.k_max, 1.0 / R, 1e-3);
+  EXPECT_NEAR(f.k_min, 1.0 / R, 1e-3);
+  EXPECT_NEAR(f.e_max, 0.0, 1e-2);
+  // Inward guess: the same surface seen from inside is concave.
+  f = crest::fitJet(p, nb, Eigen::Vector3f(0, 0, -1));
+  ASSERT_TRUE(f.ok());
+  EXPECT_NEAR(f.k_max, -1.0 / R, 1e-3);
+  EXPECT_LT(f.normal.z(), 0.0f);
+}
+
+TEST(JetFit, RobustLossesRejectOutliers) {
+  const Patch s;
+  const int trials = 40;
+  double err[4] = {};
+  const crest::RobustLoss losses[4] = {crest::RobustLoss::None, crest::RobustLoss::Huber, crest::RobustLoss::Tukey,
+                                       crest::RobustLoss::Welsch};
+  for (int t = 0; t < trials; ++t) {
+    const Sampled smp = samplePatch(s, 80, 0.3, 0.002, 0.08, 100u + t);
+    for (int l = 0; l < 4; ++l) {
+      crest::JetParams prm;
+      prm.degree = 3;
+      prm.robust = losses[l];
+      const crest::JetFit f = crest::fitJet(smp.p, smp.nbrs, smp.n, prm);
+      ASSERT_TRUE(f.ok());
+      err[l] += std::pow(f.k_max - s.k1, 2) + std::pow(f.k_min - s.k2, 2);
+    }
+  }
+  for (int l = 0; l < 4; ++l) {
+    err[l] = std::sqrt(err[l] / (2 * trials));
+    std::printf("loss %-7s rms k error %.4f\n", crest::toString(losses[l]), err[l]);
+  }
+  EXPECT_LT(err[2], 0.25 * err[0]);  // Tukey
+  EXPECT_LT(err[3], 0.25 * err[0]);  // Welsch
+  EXPECT_LT(err[1], err[0]);         // Huber
+}
+
+TEST(JetFit, FailuresAreFlaggedNotZero) {
+  Eigen::Matrix3Xf nb(3, 4);
+  nb.setRandom();
+  crest::JetFit f = crest::fitJet(Eigen::Vector3f::Zero(), nb, Eigen::Vector3f::UnitZ());
+  EXPECT_EQ(f.quality, crest::EstimateQuality::TooFewNeighbors);
+  EXPECT_TRUE(std::isnan(f.k_max));
+  f = crest::fitJet(Eigen::Vector3f::Constant(NAN), nb, Eigen::Vector3f::UnitZ());
+  EXPECT_EQ(f.quality, crest::EstimateQuality::NonFinitePoint);
+  // Collinear samples: the 2D fit is singular.
+  Eigen::Matrix3Xf line(3, 30);
+  for (int i = 0; i < 30; ++i) line.col(i) << float(i + 1) * 0.01f, 0.0f, 0.0f;
+  f = crest::fitJet(Eigen::Vector3f::Zero(), line, Eigen::Vector3f::UnitZ());
+  EXPECT_NE(f.quality, crest::EstimateQuality::Ok);
+  EXPECT_TRUE(std::isnan(f.k_max));
+}
+
+TEST(JetFit, ParamsValidate) {
+  crest::JetParams p;
+  p.degree = 5;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  EXPECT_EQ(crest::robustLossFromString("welsch"), crest::RobustLoss::Welsch);
+  EXPECT_THROW(crest::robustLossFromString("l1"), std::invalid_argument);
+}
+
+}  // namespace
