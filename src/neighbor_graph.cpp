@@ -162,20 +162,25 @@ NeighborGraph buildOrganizedNeighborGraph(const Eigen::Matrix3Xf& points, int wi
   for (int i = 0; i < n; ++i) {
     if (!finitePoint(points, i)) continue;
     const int r = i / width, c = i % width;
-    // Local pixel pitch: median distance to the 4-connected finite neighbours.
-    float near4[4];
+    // Local pixel pitch: the lower quartile over the window of (3D distance / pixel distance).
+    // Not the median of the 4-connected neighbours: next to a depth step with NaN fringes (as
+    // sensors leave them) a pixel may keep only its neighbour across the step, and that
+    // distance would then be taken as the pitch and let every edge across the step through.
+    // The quartile needs only a quarter of the window on the pixel's own surface; zero
+    // distances (duplicated pixels) are left out.
+    thread_local std::vector<float> ratio;
+    ratio.resize(std::size_t(2 * w + 1) * (2 * w + 1));
     int m = 0;
-    const int dr[4] = {-1, 1, 0, 0}, dc[4] = {0, 0, -1, 1};
-    for (int t = 0; t < 4; ++t) {
-      const int rr = r + dr[t], cc = c + dc[t];
-      if (rr < 0 || rr >= height || cc < 0 || cc >= width) continue;
-      const int j = rr * width + cc;
-      if (finitePoint(points, j)) near4[m++] = (points.col(j) - points.col(i)).norm();
-    }
+    for (int rr = std::max(0, r - w); rr <= std::min(height - 1, r + w); ++rr)
+      for (int cc = std::max(0, c - w); cc <= std::min(width - 1, c + w); ++cc) {
+        const int j = rr * width + cc;
+        if (j == i || !finitePoint(points, j)) continue;
+        const float d = (points.col(j) - points.col(i)).norm();
+        if (d > 0.0f) ratio[m++] = d / std::sqrt(float((rr - r) * (rr - r) + (cc - c) * (cc - c)));
+      }
     if (m == 0) continue;
-    for (int a = 1; a < m; ++a)  // insertion sort of at most 4 values
-      for (int b = a; b > 0 && near4[b] < near4[b - 1]; --b) std::swap(near4[b], near4[b - 1]);
-    const float pitch = near4[(m - 1) / 2];
+    std::nth_element(ratio.begin(), ratio.begin() + (m - 1) / 4, ratio.begin() + m);
+    const float pitch = ratio[(m - 1) / 4];
     auto& out = lists[i];
     for (int rr = std::max(0, r - w); rr <= std::min(height - 1, r + w); ++rr)
       for (int cc = std::max(0, c - w); cc <= std::min(width - 1, c + w); ++cc) {

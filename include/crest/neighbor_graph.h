@@ -29,9 +29,10 @@ struct NeighborhoodParams {
 /// Neighbours of organized clouds (depth images) come from the pixel grid.
 struct OrganizedNeighborParams {
   int window = 2;               ///< half-width of the square pixel window (2 gives 5x5).
-  float depth_jump = 4.0f;      ///< cut an edge longer than depth_jump x the point's median
-                                ///< distance to its 4-connected pixel neighbours (a depth
-                                ///< discontinuity, not the same surface).
+  float depth_jump = 4.0f;      ///< cut an edge longer than depth_jump x the local pixel pitch
+                                ///< x its pixel distance (a depth discontinuity, not the same
+                                ///< surface); the pitch is the lower quartile over the window
+                                ///< of 3D distance / pixel distance.
   void validate() const;
 };
 
