@@ -69,32 +69,70 @@ void orientByFaces(const Eigen::Matrix3Xf& points, const std::vector<std::array<
     if (normals.col(i).allFinite() && normals.col(i).cast<double>().dot(acc.col(i)) < 0.0) normals.col(i) *= -1.0f;
 }
 
+namespace {
+
+// Prim's algorithm on weight 1 - |n_i . n_j| from already oriented seeds: propagate across
+// nearly parallel normals first, so a flip decision is never taken across a sharp edge when a
+// smooth path exists. Each reached point takes the sign of the point it is reached from.
+// `done` marks oriented (or excluded) points; the reached points are appended to `reached`.
+void propagateOrientation(const NeighborGraph& sym, const std::vector<int>& seeds, std::vector<char>& done,
+                          Eigen::Matrix3Xf& normals, std::vector<int>& reached) {
+  using Item = std::pair<float, std::pair<int, int>>;  // weight, (node, parent)
+  std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+  for (int s : seeds) heap.push({0.0f, {s, -1}});
+  while (!heap.empty()) {
+    const auto [w, np] = heap.top();
+    heap.pop();
+    const auto [v, parent] = np;
+    if (parent >= 0 && done[v]) continue;
+    done[v] = 1;
+    if (parent >= 0 && normals.col(v).dot(normals.col(parent)) < 0.0f) normals.col(v) *= -1.0f;
+    reached.push_back(v);
+    for (const int* j = sym.begin(v); j != sym.end(v); ++j)
+      if (!done[*j] && normals.col(*j).allFinite())
+        heap.push({1.0f - std::abs(normals.col(v).dot(normals.col(*j))), {*j, v}});
+  }
+}
+
+// The viewpoint rule of estimateNormals (orientTowardsViewpoint plus propagation to grazing points).
+void orientTowardsViewpointOnGraph(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                   const Eigen::Vector3f& viewpoint, Eigen::Matrix3Xf& normals) {
+  orientTowardsViewpoint(points, viewpoint, normals);
+  // Near the silhouette the line of sight grazes the surface and the sign of n . (v - p) is
+  // decided by the noise of the normal; there the orientation comes from confident neighbours
+  // (line of sight within ~72 degrees of the normal) by propagation instead.
+  constexpr float kConfidentCos = 0.3f;
+  const NeighborGraph sym = graph.symmetrized();
+  const int n = sym.size();
+  std::vector<char> done(n, 0);
+  std::vector<int> seeds, reached;
+  for (int i = 0; i < n; ++i) {
+    if (!normals.col(i).allFinite()) {
+      done[i] = 1;
+      continue;
+    }
+    const Eigen::Vector3f to_eye = viewpoint - points.col(i);
+    if (normals.col(i).dot(to_eye) >= kConfidentCos * to_eye.norm()) {
+      done[i] = 1;
+      seeds.push_back(i);
+    }
+  }
+  propagateOrientation(sym, seeds, done, normals, reached);
+}
+
+}  // namespace
+
 void orientByPropagation(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                          Eigen::Matrix3Xf& normals) {
   const NeighborGraph sym = graph.symmetrized();
   const int n = sym.size();
   std::vector<char> done(n, 0);
   std::vector<int> component;
-  // Prim's algorithm on weight 1 - |n_i . n_j|: propagate across nearly parallel normals first,
-  // so a flip decision is never taken across a sharp edge when a smooth path exists.
-  using Item = std::pair<float, std::pair<int, int>>;  // weight, (node, parent)
   for (int seed = 0; seed < n; ++seed) {
     if (done[seed] || !normals.col(seed).allFinite()) continue;
     component.clear();
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
-    heap.push({0.0f, {seed, -1}});
-    while (!heap.empty()) {
-      const auto [w, np] = heap.top();
-      heap.pop();
-      const auto [v, parent] = np;
-      if (done[v]) continue;
-      done[v] = 1;
-      if (parent >= 0 && normals.col(v).dot(normals.col(parent)) < 0.0f) normals.col(v) *= -1.0f;
-      component.push_back(v);
-      for (const int* j = sym.begin(v); j != sym.end(v); ++j)
-        if (!done[*j] && normals.col(*j).allFinite())
-          heap.push({1.0f - std::abs(normals.col(v).dot(normals.col(*j))), {*j, v}});
-    }
+    done[seed] = 1;
+    propagateOrientation(sym, {seed}, done, normals, component);
     // Outward for the component: sum of n . (p - c) is 3 x enclosed volume for a closed
     // surface sampled uniformly (divergence theorem), so its sign says in or out; it is a
     // sum over all points, so a few noisy normals cannot decide it.
@@ -116,7 +154,7 @@ NormalResult estimateNormals(const Eigen::Matrix3Xf& points, const NeighborGraph
   if (mode == O::Auto)
     mode = params.has_viewpoint ? O::Viewpoint : (triangles && !triangles->empty()) ? O::Faces : O::Mst;
   switch (mode) {
-    case O::Viewpoint: orientTowardsViewpoint(points, params.viewpoint, r.normals); break;
+    case O::Viewpoint: orientTowardsViewpointOnGraph(points, graph, params.viewpoint, r.normals); break;
     case O::Faces:
       if (triangles) orientByFaces(points, *triangles, r.normals);
       break;
