@@ -1,0 +1,256 @@
+// Heat-kernel point Laplacian against exact values on random unit spheres:
+// Delta x = -2 x for the coordinate functions, and the spectrum of -Delta is l (l + 1) with
+// multiplicity 2 l + 1.
+#include <crest/laplacian.h>
+#include <crest/neighbor_graph.h>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstdio>
+#include <random>
+
+namespace {
+
+// Uniform random points on the unit sphere (exact outward normal = the point).
+Eigen::Matrix3Xf randomSphere(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  Eigen::Matrix3Xf p(3, n);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d v(g(rng), g(rng), g(rng));
+    p.col(i) = v.normalized().cast<float>();
+  }
+  return p;
+}
+
+// Area-uniform random points on the ellipsoid x^2/a^2 + y^2/b^2 + z^2/c^2 = 1 with exact
+// outward normals and mean curvature H (convex positive).
+struct Ellipsoid {
+  Eigen::Matrix3Xf points, normals;
+  Eigen::VectorXd mean_curvature;
+};
+Ellipsoid randomEllipsoid(int n, unsigned seed, double a = 1.5, double b = 1.0, double c = 0.6) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  Ellipsoid e;
+  e.points.resize(3, n);
+  e.normals.resize(3, n);
+  e.mean_curvature.resize(n);
+  // Area element of (a sx, b sy, c sz) relative to the unit sphere: abc |(sx/a, sy/b, sz/c)|.
+  const double max_ratio = 1.0 / std::min({a, b, c});
+  for (int i = 0; i < n;) {
+    const Eigen::Vector3d s = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    const Eigen::Vector3d grad(s.x() / a, s.y() / b, s.z() / c);
+    if (u(rng) * max_ratio > grad.norm()) continue;
+    const Eigen::Vector3d x(a * s.x(), b * s.y(), c * s.z());
+    const Eigen::Vector3d m(x.x() / (a * a), x.y() / (b * b), x.z() / (c * c));
+    const double h = m.norm();
+    e.points.col(i) = x.cast<float>();
+    e.normals.col(i) = (m / h).cast<float>();
+    e.mean_curvature[i] = (a * a + b * b + c * c - x.squaredNorm()) / (2.0 * a * a * b * b * c * c * h * h * h);
+    ++i;
+  }
+  return e;
+}
+
+// Relative RMS error of H = -(Delta x) . n / 2 with the exact normal.
+double ellipsoidMeanCurvatureError(int n, const crest::LaplacianParams& params, unsigned seed = 13) {
+  const Ellipsoid e = randomEllipsoid(n, seed);
+  const crest::NeighborGraph g0 = crest::buildNeighborGraph(e.points, crest::NeighborhoodParams::knn(16), 1);
+  const crest::NeighborGraph g = crest::laplacianGraph(e.points, g0, params);
+  const crest::PointLaplacian L = crest::buildPointLaplacian(e.points, g, e.normals, params);
+  const Eigen::MatrixXd lx = L.apply(e.points.cast<double>().transpose());
+  double se = 0, sh = 0;
+  for (int i = 0; i < n; ++i) {
+    const double h = -0.5 * lx.row(i).dot(e.normals.col(i).cast<double>().transpose());
+    se += (h - e.mean_curvature[i]) * (h - e.mean_curvature[i]);
+    sh += e.mean_curvature[i] * e.mean_curvature[i];
+  }
+  return std::sqrt(se / sh);
+}
+
+struct DeltaXError {
+  double rms_vector = 0;  ///< RMS of |L x + 2 x| / 2 (relative to |Delta x| = 2)
+  double rms_normal = 0;  ///< RMS of (-(L x) . n / 2 - 1): mean-curvature error
+  double max_vector = 0;
+  int undersupported = 0;
+  bool widened = false;
+};
+
+DeltaXError deltaXError(int n, const crest::LaplacianParams& params, unsigned seed = 7) {
+  const Eigen::Matrix3Xf p = randomSphere(n, seed);
+  const crest::NeighborGraph g0 = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(16), 1);
+  DeltaXError e;
+  const crest::NeighborGraph g = crest::laplacianGraph(p, g0, params, &e.widened);
+  const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, params);
+  const Eigen::MatrixXd x = p.cast<double>().transpose();
+  const Eigen::MatrixXd lx = L.apply(x);
+  double sv = 0, sn = 0;
+  for (int i = 0; i < n; ++i) {
+    const double ev = (lx.row(i) + 2.0 * x.row(i)).norm() / 2.0;
+    const double en = -lx.row(i).dot(x.row(i)) / 2.0 - 1.0;
+    sv += ev * ev;
+    sn += en * en;
+    e.max_vector = std::max(e.max_vector, ev);
+  }
+  e.rms_vector = std::sqrt(sv / n);
+  e.rms_normal = std::sqrt(sn / n);
+  e.undersupported = L.undersupported;
+  return e;
+}
+
+crest::LaplacianParams serialParams() {
+  crest::LaplacianParams params;
+  params.threads = 1;
+  return params;
+}
+
+}  // namespace
+
+TEST(Laplacian, ValidateRejectsBadFields) {
+  crest::LaplacianParams p;
+  p.kernel_width = 0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.support = 1.0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.area_neighbors = 2;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+}
+
+TEST(Laplacian, AreasSumToSphereArea) {
+  const int n = 5000;
+  const Eigen::Matrix3Xf p = randomSphere(n, 3);
+  const crest::NeighborGraph g = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(16), 1);
+  const Eigen::VectorXd a = crest::pointAreas(p, g, p, 16, 1);
+  // Tangent-plane cells overestimate the curved area slightly (measured +1.0 % at 5k).
+  EXPECT_NEAR(a.sum(), 4.0 * M_PI, 0.02 * 4.0 * M_PI);
+  EXPECT_GT(a.minCoeff(), 0.0);
+}
+
+TEST(Laplacian, RowsSumToZeroAndStiffnessIsSymmetric) {
+  const Eigen::Matrix3Xf p = randomSphere(3000, 5);
+  const auto params = serialParams();
+  const crest::NeighborGraph g =
+      crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(crest::laplacianNeighbors(params)), 1);
+  const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, params);
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(p.cols());
+  EXPECT_LT((L.stiffness * ones).cwiseAbs().maxCoeff(), 1e-9 * L.stiffness.diagonal().cwiseAbs().maxCoeff());
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> st = L.stiffness.transpose();
+  EXPECT_LT((L.stiffness - st).norm(), 1e-12 * L.stiffness.norm());
+  // Negative semidefinite: off-diagonal weights are non-negative, diagonal = -row sum.
+  for (int i = 0; i < L.stiffness.outerSize(); ++i)
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(L.stiffness, i); it; ++it)
+      if (it.col() != i) ASSERT_GE(it.value(), 0.0);
+  // A few points have a locally larger spacing than the kNN count was sized for.
+  EXPECT_LT(L.undersupported, p.cols() / 20);
+  // The pointwise operator annihilates constants too.
+  EXPECT_LT((L.pointwise * ones).cwiseAbs().maxCoeff(), 1e-9 * L.pointwise.diagonal().cwiseAbs().maxCoeff());
+}
+
+// The default graph of 16 neighbours is too short for the kernel: laplacianGraph widens it.
+TEST(Laplacian, NarrowGraphIsWidened) {
+  const Eigen::Matrix3Xf p = randomSphere(4000, 9);
+  const auto params = serialParams();
+  const crest::NeighborGraph g0 = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(16), 1);
+  bool widened = false;
+  const crest::NeighborGraph g = crest::laplacianGraph(p, g0, params, &widened);
+  EXPECT_TRUE(widened);
+  EXPECT_EQ(g.degree(0), crest::laplacianNeighbors(params));
+  bool again = true;
+  crest::laplacianGraph(p, g, params, &again);
+  EXPECT_FALSE(again);
+}
+
+// Delta x = -2 x on the unit sphere. The quadrature-corrected, self-normalised operator is
+// exact on any sphere (n . (x_j - x_i) = -|x_j - x_i|^2 / 2 there) up to float rounding of the
+// positions, so the tolerance is tight. The plain Belkin operator (no quadrature correction,
+// absolute 1/(4 pi t^2) scale) is printed for comparison: its tangential error grows like
+// 1 / spacing (measured 1.8 / 3.7 / 7.5 at 5k / 20k / 80k).
+TEST(Laplacian, DeltaOfCoordinatesOnSphere) {
+  const auto params = serialParams();
+  auto belkin = params;
+  belkin.normalization = crest::LaplacianParams::Normalization::Absolute;
+  belkin.correction_order = 0;
+  const int sizes[] = {5000, 20000, 80000};
+  std::printf("  N       rms|Lx+2x|/2  max|Lx+2x|/2  rms(H-1)  | plain Belkin rms|Lx+2x|/2\n");
+  for (int n : sizes) {
+    const DeltaXError e = deltaXError(n, params);
+    const DeltaXError b = deltaXError(n, belkin);
+    std::printf("  %-7d %-13.2e %-13.2e %-9.2e | %.4f\n", n, e.rms_vector, e.max_vector, e.rms_normal, b.rms_vector);
+    EXPECT_LT(e.rms_vector, 1e-3) << n;
+    EXPECT_LT(e.max_vector, 1e-2) << n;
+    EXPECT_LT(e.undersupported, n / 20);
+  }
+}
+
+// The real convergence test: H = -(Delta x) . n / 2 on the ellipsoid (1.5, 1, 0.6) against the
+// closed form. Tolerances: measured 1.2 / 0.45 / 0.21 % with ~30 % margin.
+TEST(Laplacian, MeanCurvatureOnEllipsoidConverges) {
+  const auto params = serialParams();
+  const int sizes[] = {5000, 20000, 80000};
+  const double tol[] = {0.016, 0.006, 0.003};
+  std::printf("  N       rel RMS error of H\n");
+  double prev = INFINITY;
+  for (int s = 0; s < 3; ++s) {
+    const double e = ellipsoidMeanCurvatureError(sizes[s], params);
+    std::printf("  %-7d %.4f\n", sizes[s], e);
+    EXPECT_LT(e, tol[s]) << sizes[s];
+    EXPECT_LT(e, prev) << "no convergence at " << sizes[s];
+    prev = e;
+  }
+}
+
+// Not run by default: the kernel-width study behind LaplacianParams' defaults.
+TEST(Laplacian, DISABLED_KernelWidthStudy) {
+  for (auto norm : {crest::LaplacianParams::Normalization::Absolute, crest::LaplacianParams::Normalization::SelfNormalized})
+    for (double w : {0.6, 0.8, 1.0, 1.4})
+      for (int n : {5000, 20000, 80000}) {
+        auto params = serialParams();
+        if (const char* o = std::getenv("CREST_CORRECTION_ORDER")) params.correction_order = std::atoi(o);
+        params.kernel_width = w;
+        params.normalization = norm;
+        const DeltaXError e = deltaXError(n, params);
+        std::printf("norm=%d width=%.1f k=%d N=%-6d sphere rms_vec=%.4f max_vec=%.4f rms_H=%.4f ellipsoid rel_H=%.4f\n",
+                    int(norm), w, crest::laplacianNeighbors(params), n, e.rms_vector, e.max_vector, e.rms_normal,
+                    ellipsoidMeanCurvatureError(n, params));
+      }
+}
+
+// Smallest eigenvalues of -Delta: 0, 2 (x3), 6 (x5), 12 (x7). The symmetric operator is biased
+// low (heat-kernel smoothing, (1 - exp(-t l)) / t, plus quadrature noise): measured
+// -1.5..-2.4 % at l = 1 and -1.7..-4.6 % at l = 3 for 5k points, about the same at 20k; the
+// tolerance is 6 %, and the multiplicity must show as a gap between the groups.
+TEST(Laplacian, SpectrumOfSphereMatchesSphericalHarmonics) {
+  const int n = 5000;
+  const Eigen::Matrix3Xf p = randomSphere(n, 11);
+  const auto params = serialParams();
+  const crest::NeighborGraph g =
+      crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(crest::laplacianNeighbors(params)), 1);
+  const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, params);
+  const crest::LaplacianSpectrum sp = crest::smallestEigenpairs(L, 16);
+  ASSERT_TRUE(sp.converged);
+  ASSERT_EQ(sp.eigenvalues.size(), 16);
+  EXPECT_NEAR(sp.eigenvalues[0], 0.0, 1e-6);
+  int idx = 1;
+  std::printf("  l  l(l+1)  computed\n");
+  for (int l = 1; l <= 3; ++l) {
+    const double exact = l * (l + 1.0);
+    std::printf("  %d  %-6.0f", l, exact);
+    for (int m = 0; m < 2 * l + 1; ++m, ++idx) {
+      std::printf(" %.4f", sp.eigenvalues[idx]);
+      EXPECT_NEAR(sp.eigenvalues[idx], exact, 0.06 * exact) << "l=" << l << " m=" << m;
+    }
+    std::printf("\n");
+  }
+  for (int last : {0, 3, 8}) EXPECT_GT(sp.eigenvalues[last + 1] - sp.eigenvalues[last], 1.5) << last;
+  // M-orthonormal eigenvectors.
+  const Eigen::MatrixXd gram = sp.eigenvectors.transpose() * L.mass.asDiagonal() * sp.eigenvectors;
+  EXPECT_LT((gram - Eigen::MatrixXd::Identity(16, 16)).cwiseAbs().maxCoeff(), 1e-6);
+}
