@@ -1,0 +1,200 @@
+// Crest lines (ridges and valleys) on point clouds: zero crossings of the extremalities on the
+// edges of the neighbour graph, linked into polylines by a minimum spanning graph, scored by
+// scale-independent strengths and filtered by an automatic saliency threshold.
+//
+// Papers: Ohtake, Belyaev, Seidel, "Ridge-valley lines on meshes via implicit surface fitting",
+// SIGGRAPH 2004 (crest definition, edge test, integral of |k| ds); Pauly, Keiser, Gross,
+// "Multi-scale feature extraction on point-sampled surfaces", Eurographics 2003 (minimum
+// spanning graph, branch pruning, hysteresis); Yoshizawa, Belyaev, Seidel 2005 (T1, T2);
+// the saliency / sorted-curve knee threshold and regional re-extraction of the feature-line
+// seed papers (see /work/shared/research/algorithms.md sections 4, 6, 7).
+//
+// \note Sign conventions (DESIGN.md): outward normals, convex positive. A ridge point has
+// e_max = 0, k_max maximal along t_max and k_max > |k_min|; a valley point has e_min = 0,
+// k_min minimal along t_min and k_min < -|k_max|. Ridges run along t_min, valleys along t_max.
+#pragma once
+
+#include <crest/curvature_field.h>
+#include <crest/neighbor_graph.h>
+#include <crest/progress.h>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace crest {
+
+enum class CrestType : std::uint8_t { Ridge = 0, Valley = 1 };
+const char* toString(CrestType t);
+
+/// How lines are filtered after linking.
+enum class CrestThresholdMode {
+  Auto,    ///< saliency knee + strong/weak hysteresis (default; picks everything itself)
+  None,    ///< keep every linked line
+  T1,      ///< keep lines with T1 >= threshold_value
+  T2,      ///< keep lines with T2 >= threshold_value
+  Length,  ///< keep lines with length >= threshold_value (input units)
+};
+const char* toString(CrestThresholdMode m);
+
+/// Parameters of extractCrestLines. Lengths marked "x spacing" are multiples of the local
+/// sample spacing (mean nearest-neighbour distance around the point), so defaults work at any
+/// scale and density.
+struct CrestLineParams {
+  // ---- crest points (zero crossings on graph edges)
+  float dominance = 1.0f;       ///< ridge: k_max > dominance |k_min| at both ends (valley mirrored); >= 1
+  float min_edge_cos = 0.2f;    ///< skip edges with |cos(edge, t_p)| below this (nearly orthogonal to t)
+  float merge_fraction = 0.5f;  ///< merge crossings of one type closer than this x spacing (0 = off)
+  // ---- linking (minimum spanning graph per type)
+  int link_k = 10;                   ///< candidate partners per crest point (kNN among crest points)
+  float link_radius = 3.0f;          ///< longest candidate link, x spacing
+  float direction_weight = 2.0f;     ///< cost = length (1 + w (1 - |cos(link, crest direction)|))
+  float max_link_angle_deg = 60.0f;  ///< links deviating more from the crest direction are dropped
+  float min_cycle_length = 12.0f;    ///< a link closing a cycle is kept if the cycle is this long, x spacing
+  float prune_length = 6.0f;         ///< branches shorter than this are pruned, x spacing
+  // ---- gap jumping between line end points (Pauly et al. angle tests)
+  float max_gap = 8.0f;                ///< longest jump, x spacing (0 = no gap jumping)
+  float gap_alpha_deg = 60.0f;         ///< angle(end direction of a, jump) < alpha  (< 60 deg)
+  float gap_beta_deg = 60.0f;          ///< angle(end direction of b, -jump) < beta  (< 60 deg)
+  float gap_gamma_deg = 90.0f;         ///< angle(end direction of a, -end direction of b) < gamma (< 90 deg)
+  float end_direction_length = 3.0f;   ///< end directions measured over this length, x spacing
+  // ---- filtering
+  CrestThresholdMode threshold_mode = CrestThresholdMode::Auto;
+  double threshold_value = 0.0;      ///< for T1 / T2 / Length modes
+  float saliency_curv_weight = 0.4f; ///< S = w_c Curv + w_v Var
+  float saliency_var_weight = 0.6f;
+  int saliency_scales = 3;           ///< Var sums |G(K+1) - G(K)| for K = 1..scales (3 or 4)
+  float saliency_lambda = 2.0f;      ///< Gaussian sigma at scale K is K lambda x mean spacing
+  float knee_slope_ratio = 1.3f;     ///< knee: first slope ratio above this in the upper half
+  float knee_min_slope = 1.0f;       ///< and a slope of at least this (S units per unit rank);
+                                     ///< no such knee: nothing is salient
+  float weak_fraction = 0.8f;        ///< points in [weak T, T) are weak: kept only on lines with strong points
+  float min_line_length = 6.0f;      ///< Auto: kept pieces shorter than this are dropped, x spacing
+  // ---- regional re-extraction (off unless region_radius > 0)
+  Eigen::Vector3f region_center{0.0f, 0.0f, 0.0f};
+  float region_radius = 0.0f;        ///< sphere radius in input units; 0 = no region
+  float region_top_fraction = 0.3f;  ///< inside the region, the top fraction by curvature is strong
+  // ---- execution
+  int threads = 0;  ///< <= 0: OpenMP default. The output does not depend on it.
+
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+/// One polyline. Closed loops repeat their first vertex at the end.
+struct CrestLine {
+  CrestType type = CrestType::Ridge;
+  std::vector<int> vertices;  ///< indices into CrestLines::vertices, in order
+  bool closed = false;
+  double length = 0.0;      ///< input units
+  double T1 = 0.0;          ///< integral of sqrt(|e_max| + |e_min|) ds (dimensionless)
+  double T2 = 0.0;          ///< length x integral of sqrt(e_max^2 + e_min^2) ds (dimensionless)
+  double integral_k = 0.0;  ///< integral of |k| ds (Ohtake's strength, dimensionless)
+  double saliency = 0.0;    ///< length-weighted mean of the vertex saliency
+  bool salient = false;     ///< passed the filter (every line in CrestLines::lines has it set)
+};
+
+/// The result. `lines` holds the kept lines only; `vertices` and the per-vertex arrays hold
+/// exactly the vertices those lines use. Unfiltered totals are in the report.
+struct CrestLines {
+  Eigen::Matrix3Xf vertices;           ///< 3 x V positions
+  std::vector<CrestType> vertex_type;  ///< per vertex
+  std::vector<int> vertex_line;        ///< per vertex: index of its line in `lines`
+  Eigen::VectorXf k;         ///< interpolated crest curvature (k_max for ridges, k_min for valleys)
+  Eigen::VectorXf e;         ///< |e| of the other principal curvature along the line (e_min for
+                             ///< ridges, e_max for valleys); the own e is zero on the crest
+  Eigen::VectorXf strength;  ///< per vertex: integral_k of its line
+  Eigen::VectorXf saliency;  ///< per vertex saliency S
+  std::vector<CrestLine> lines;
+
+  struct Report {
+    int crest_points = 0, ridge_points = 0, valley_points = 0;  ///< after merging
+    int crossings = 0;                                          ///< before merging
+    int lines_before = 0, lines_after = 0;
+    double length_before = 0.0, length_after = 0.0;  ///< total line length, input units
+    double threshold_T1 = 0.0, threshold_T2 = 0.0;   ///< user thresholds (0 if unused)
+    double threshold_length = 0.0;
+    double saliency_threshold = 0.0;  ///< Auto: the knee T (inf: no knee, nothing salient)
+    double saliency_median_curvature = 0.0;  ///< the |k| that normalises Curv and Var (1/length)
+    double region_threshold = 0.0;    ///< regional strong threshold on S (0 if no region)
+    double mean_spacing = 0.0;
+    std::string mode;
+    std::vector<std::pair<std::string, double>> stage_seconds;
+    std::vector<std::pair<std::string, double>> parameters;  ///< every numeric parameter used
+  } report;
+
+  int size() const { return static_cast<int>(lines.size()); }
+  double totalLength() const;
+};
+
+/// Extracts crest lines from per-point curvature fields.
+/// \param[in] points 3 x N positions.
+/// \param[in] graph  neighbour graph over `points` (symmetrized internally).
+/// \param[in] field  per-point curvature fields of any estimator (size N); invalid points are
+///                   ignored.
+/// \throws std::invalid_argument on size mismatch or invalid parameters.
+/// Deterministic: the output does not depend on params.threads.
+CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                             const CurvatureField& field, const CrestLineParams& params = {},
+                             const ProgressCallback& progress = {});
+
+// ---------------------------------------------------------------------------------------------
+// The stages, exposed so tests and tools can run them one by one.
+
+/// Crest points (zero crossings) of both types. Fields interpolated along the crossed edge.
+struct CrestPoints {
+  Eigen::Matrix3Xf position;   ///< 3 x C
+  Eigen::Matrix3Xf direction;  ///< unit crest tangent (t_min for ridges, t_max for valleys)
+  Eigen::Matrix3Xf normal;
+  std::vector<CrestType> type;
+  Eigen::VectorXf k;         ///< crest curvature (k_max ridges, k_min valleys)
+  Eigen::VectorXf k_other;   ///< the other principal curvature
+  Eigen::VectorXf e;         ///< own extremality, interpolated (zero at the crossing up to rounding)
+  Eigen::VectorXf e_other;   ///< the other extremality, interpolated, along `direction`
+  Eigen::VectorXf sharpness; ///< |d e / ds| across the crest on the crossed edge (1/length^3)
+  Eigen::VectorXf spacing;   ///< local sample spacing
+  Eigen::VectorXf saliency;  ///< interpolated point saliency (0 if none given)
+  std::vector<std::array<int, 2>> edge;  ///< the crossed graph edge (p < q) of the first crossing
+  int crossings = 0;                     ///< before merging
+
+  int size() const { return static_cast<int>(type.size()); }
+};
+
+/// Per point: mean nearest-neighbour distance over the point and its graph neighbours.
+Eigen::VectorXf localSpacing(const NeighborGraph& graph);
+
+/// Zero crossings of e on every edge of `graph` (which must be symmetric), then merging.
+/// `saliency` (size N, optional) is interpolated onto the crest points.
+CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                            const CurvatureField& field, const CrestLineParams& params = {},
+                            const Eigen::VectorXf* saliency = nullptr);
+
+/// Polylines over crest points: index lists into the CrestPoints, closed loops repeat the first.
+struct CrestPolyline {
+  std::vector<int> points;
+  bool closed = false;
+};
+
+/// Minimum spanning graph per type, long cycles kept, short branches pruned, gap jumping, split
+/// at junctions.
+std::vector<CrestPolyline> linkCrestPoints(const CrestPoints& cp, const CrestLineParams& params = {});
+
+/// Per-point saliency S = w_c Curv + w_v Var with Curv = max(|k_max|, |k_min|) / m and
+/// Var = sum_K |G(K+1) - G(K)| / m, m the median of max |k| over valid points (so S is
+/// dimensionless). G(K) is a Gaussian average of max |k| at sigma = K lambda x spacing,
+/// realised by repeated neighbour averaging on the graph (deterministic). Invalid points: 0.
+/// `median_curvature` (optional) receives m.
+Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                              const CurvatureField& field, const CrestLineParams& params = {},
+                              double* median_curvature = nullptr);
+
+/// The sorted-curve knee: values sorted ascending against rank in [0, 1]; in the upper half, a
+/// coarse-to-fine search for the first segment whose slope exceeds `slope_ratio` times the
+/// previous one and `min_slope`. Returns +inf when there is no such knee.
+double kneeThreshold(std::vector<float> values, float slope_ratio, float min_slope);
+
+}  // namespace crest

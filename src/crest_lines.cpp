@@ -1,0 +1,316 @@
+// extractCrestLines: saliency -> crest points -> linking -> strengths -> filtering (automatic
+// threshold with hysteresis, or a user threshold) -> optional regional re-extraction.
+#include <crest/crest_lines.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace crest {
+
+const char* toString(CrestType t) { return t == CrestType::Ridge ? "ridge" : "valley"; }
+
+const char* toString(CrestThresholdMode m) {
+  switch (m) {
+    case CrestThresholdMode::Auto: return "auto";
+    case CrestThresholdMode::None: return "none";
+    case CrestThresholdMode::T1: return "T1";
+    case CrestThresholdMode::T2: return "T2";
+    case CrestThresholdMode::Length: return "length";
+  }
+  return "?";
+}
+
+void CrestLineParams::validate() const {
+  auto req = [](bool ok, const char* field, const char* what) {
+    if (!ok) throw std::invalid_argument(std::string("CrestLineParams.") + field + " must be " + what);
+  };
+  req(dominance >= 1.0f, "dominance", ">= 1");
+  req(min_edge_cos >= 0.0f && min_edge_cos < 1.0f, "min_edge_cos", "in [0, 1)");
+  req(merge_fraction >= 0.0f && merge_fraction <= 2.0f, "merge_fraction", "in [0, 2]");
+  req(link_k >= 1, "link_k", ">= 1");
+  req(link_radius > 0.0f, "link_radius", "> 0");
+  req(direction_weight >= 0.0f, "direction_weight", ">= 0");
+  req(max_link_angle_deg > 0.0f && max_link_angle_deg <= 90.0f, "max_link_angle_deg", "in (0, 90]");
+  req(min_cycle_length >= 0.0f, "min_cycle_length", ">= 0");
+  req(prune_length >= 0.0f, "prune_length", ">= 0");
+  req(max_gap >= 0.0f, "max_gap", ">= 0");
+  req(gap_alpha_deg > 0.0f && gap_alpha_deg <= 60.0f, "gap_alpha_deg", "in (0, 60]");
+  req(gap_beta_deg > 0.0f && gap_beta_deg <= 60.0f, "gap_beta_deg", "in (0, 60]");
+  req(gap_gamma_deg > 0.0f && gap_gamma_deg <= 90.0f, "gap_gamma_deg", "in (0, 90]");
+  req(end_direction_length > 0.0f, "end_direction_length", "> 0");
+  req(std::isfinite(threshold_value) && threshold_value >= 0.0, "threshold_value", "finite and >= 0");
+  req(saliency_curv_weight >= 0.0f && saliency_var_weight >= 0.0f, "saliency_*_weight", ">= 0");
+  req(saliency_scales >= 1 && saliency_scales <= 8, "saliency_scales", "in [1, 8]");
+  req(saliency_lambda > 0.0f, "saliency_lambda", "> 0");
+  req(knee_slope_ratio > 1.0f, "knee_slope_ratio", "> 1");
+  req(knee_min_slope >= 0.0f, "knee_min_slope", ">= 0");
+  req(weak_fraction > 0.0f && weak_fraction <= 1.0f, "weak_fraction", "in (0, 1]");
+  req(min_line_length >= 0.0f, "min_line_length", ">= 0");
+  req(region_radius >= 0.0f && region_center.allFinite(), "region_radius", ">= 0 with a finite center");
+  req(region_top_fraction > 0.0f && region_top_fraction <= 1.0f, "region_top_fraction", "in (0, 1]");
+}
+
+double CrestLines::totalLength() const {
+  double s = 0.0;
+  for (const CrestLine& l : lines) s += l.length;
+  return s;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Strengths of a polyline over crest points (trapezoidal rule).
+CrestLine measure(const CrestPoints& cp, const std::vector<int>& pts, bool closed) {
+  CrestLine l;
+  l.type = cp.type[pts.front()];
+  l.closed = closed;
+  double e_int = 0.0;
+  for (std::size_t i = 0; i + 1 < pts.size(); ++i) {
+    const int a = pts[i], b = pts[i + 1];
+    const double ds = (cp.position.col(a) - cp.position.col(b)).norm();
+    auto t1 = [&](int v) { return std::sqrt(std::abs(double(cp.e[v])) + std::abs(double(cp.e_other[v]))); };
+    auto t2 = [&](int v) { return std::sqrt(double(cp.e[v]) * cp.e[v] + double(cp.e_other[v]) * cp.e_other[v]); };
+    l.length += ds;
+    l.T1 += 0.5 * (t1(a) + t1(b)) * ds;
+    e_int += 0.5 * (t2(a) + t2(b)) * ds;
+    l.integral_k += 0.5 * (std::abs(cp.k[a]) + std::abs(cp.k[b])) * ds;
+    l.saliency += 0.5 * (double(cp.saliency[a]) + cp.saliency[b]) * ds;
+  }
+  l.T2 = l.length * e_int;
+  l.saliency = l.length > 0.0 ? l.saliency / l.length : (pts.empty() ? 0.0 : cp.saliency[pts.front()]);
+  return l;
+}
+
+// Maximal runs of kept vertices of a polyline (a closed loop with every vertex kept stays one).
+std::vector<std::pair<std::vector<int>, bool>> keptPieces(const CrestPolyline& pl, const std::vector<char>& keep) {
+  std::vector<std::pair<std::vector<int>, bool>> out;
+  const std::vector<int>& p = pl.points;
+  const int n = static_cast<int>(p.size());
+  const bool all = std::all_of(p.begin(), p.end(), [&](int v) { return keep[v] != 0; });
+  if (all) {
+    out.push_back({p, pl.closed});
+    return out;
+  }
+  // For a loop, start after a dropped vertex so no run wraps around.
+  int start = 0;
+  const int m = pl.closed ? n - 1 : n;  // distinct vertices
+  if (pl.closed)
+    for (int i = 0; i < m; ++i)
+      if (!keep[p[i]]) {
+        start = i + 1;
+        break;
+      }
+  std::vector<int> run;
+  for (int k = 0; k < (pl.closed ? m : n); ++k) {
+    const int v = p[pl.closed ? (start + k) % m : k];
+    if (keep[v]) {
+      run.push_back(v);
+    } else {
+      if (run.size() >= 2) out.push_back({run, false});
+      run.clear();
+    }
+  }
+  if (run.size() >= 2) out.push_back({run, false});
+  return out;
+}
+
+double quantile(std::vector<float> v, double q) {
+  if (v.empty()) return std::numeric_limits<double>::infinity();
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(std::floor(q * (v.size() - 1))));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+}  // namespace
+
+CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                             const CurvatureField& field, const CrestLineParams& params,
+                             const ProgressCallback& progress) {
+  params.validate();
+  const int n = static_cast<int>(points.cols());
+  if (graph.size() != n || field.size() != n)
+    throw std::invalid_argument("extractCrestLines: points (" + std::to_string(n) + "), graph (" +
+                                std::to_string(graph.size()) + ") and field (" + std::to_string(field.size()) +
+                                ") sizes differ");
+  auto report = [&](double f) {
+    if (progress) progress("crest lines", f);
+  };
+  CrestLines out;
+  CrestLines::Report& rep = out.report;
+  rep.mode = toString(params.threshold_mode);
+  report(0.0);
+
+  auto t0 = Clock::now();
+  const NeighborGraph sym = graph.symmetrized();
+  rep.mean_spacing = sym.meanSpacing();
+  rep.stage_seconds.push_back({"symmetrize", since(t0)});
+
+  t0 = Clock::now();
+  Eigen::VectorXf saliency = crestSaliency(points, sym, field, params, &rep.saliency_median_curvature);
+  rep.stage_seconds.push_back({"saliency", since(t0)});
+  report(0.25);
+
+  t0 = Clock::now();
+  const CrestPoints cp = findCrestPoints(points, sym, field, params, &saliency);
+  rep.crossings = cp.crossings;
+  rep.crest_points = cp.size();
+  rep.ridge_points = static_cast<int>(std::count(cp.type.begin(), cp.type.end(), CrestType::Ridge));
+  rep.valley_points = rep.crest_points - rep.ridge_points;
+  rep.stage_seconds.push_back({"crest_points", since(t0)});
+  report(0.5);
+
+  t0 = Clock::now();
+  const std::vector<CrestPolyline> polylines = linkCrestPoints(cp, params);
+  rep.stage_seconds.push_back({"linking", since(t0)});
+  report(0.75);
+
+  // ---- filtering: per crest point, keep (weak or better) and strong masks
+  t0 = Clock::now();
+  const int m = cp.size();
+  std::vector<CrestLine> measured;
+  for (const CrestPolyline& pl : polylines) {
+    measured.push_back(measure(cp, pl.points, pl.closed));
+    rep.length_before += measured.back().length;
+  }
+  rep.lines_before = static_cast<int>(polylines.size());
+  std::vector<char> keep(m, 0), strong(m, 0), global(m, 0);
+  const CrestThresholdMode mode = params.threshold_mode;
+  if (mode == CrestThresholdMode::Auto) {
+    // The knee of the sorted saliency of the surface points (not of the crest points: on a
+    // surface whose crest points are all genuine, their own sorted curve has no knee).
+    std::vector<float> s;
+    s.reserve(n);
+    for (int i = 0; i < n; ++i)
+      if (field.valid(i)) s.push_back(saliency[i]);
+    const double T = kneeThreshold(std::move(s), params.knee_slope_ratio, params.knee_min_slope);
+    rep.saliency_threshold = T;
+    for (int i = 0; i < m; ++i) {
+      strong[i] = cp.saliency[i] >= T;
+      keep[i] = cp.saliency[i] >= params.weak_fraction * T;
+    }
+  } else {
+    for (std::size_t l = 0; l < polylines.size(); ++l) {
+      const CrestLine& ml = measured[l];
+      bool pass = true;
+      if (mode == CrestThresholdMode::T1) pass = ml.T1 >= params.threshold_value;
+      if (mode == CrestThresholdMode::T2) pass = ml.T2 >= params.threshold_value;
+      if (mode == CrestThresholdMode::Length) pass = ml.length >= params.threshold_value;
+      if (pass)
+        for (const int v : polylines[l].points) keep[v] = strong[v] = global[v] = 1;
+    }
+    if (mode == CrestThresholdMode::T1) rep.threshold_T1 = params.threshold_value;
+    if (mode == CrestThresholdMode::T2) rep.threshold_T2 = params.threshold_value;
+    if (mode == CrestThresholdMode::Length) rep.threshold_length = params.threshold_value;
+  }
+  // Regional re-extraction: inside the sphere, the top fraction by |k| is strong, the weak
+  // fraction of that threshold keeps; merged with the global masks.
+  if (params.region_radius > 0.0f) {
+    std::vector<int> inside;
+    std::vector<float> curv;
+    const float r2 = params.region_radius * params.region_radius;
+    for (int i = 0; i < m; ++i)
+      if ((cp.position.col(i) - params.region_center).squaredNorm() <= r2) {
+        inside.push_back(i);
+        curv.push_back(std::abs(cp.k[i]));
+      }
+    const double Tr = quantile(curv, 1.0 - params.region_top_fraction);
+    rep.region_threshold = std::isfinite(Tr) ? Tr : 0.0;
+    for (const int i : inside) {
+      const float a = std::abs(cp.k[i]);
+      strong[i] |= a >= Tr;
+      keep[i] |= a >= params.weak_fraction * Tr;
+    }
+  }
+  // Pieces of kept vertices touching a strong vertex; pieces made only of hysteresis survivors
+  // must also be long enough (whole lines passing a user threshold are kept as they are).
+  const double h = m > 0 ? quantile(std::vector<float>(cp.spacing.data(), cp.spacing.data() + m), 0.5) : 0.0;
+  std::vector<std::pair<std::vector<int>, bool>> kept;
+  for (const CrestPolyline& pl : polylines)
+    for (auto& piece : keptPieces(pl, keep)) {
+      const auto& v = piece.first;
+      if (!std::any_of(v.begin(), v.end(), [&](int i) { return strong[i] != 0; })) continue;
+      const bool user_kept = std::any_of(v.begin(), v.end(), [&](int i) { return global[i] != 0; });
+      if (!user_kept && measure(cp, v, piece.second).length < params.min_line_length * h) continue;
+      kept.push_back(std::move(piece));
+    }
+
+  // ---- assemble the output with the kept vertices only
+  int nv = 0;
+  for (const auto& piece : kept) nv += static_cast<int>(piece.first.size());
+  out.vertices.resize(3, nv);
+  out.vertex_type.resize(nv);
+  out.vertex_line.resize(nv);
+  out.k.resize(nv);
+  out.e.resize(nv);
+  out.strength.resize(nv);
+  out.saliency.resize(nv);
+  int at = 0;
+  for (const auto& [pts, closed] : kept) {
+    CrestLine line = measure(cp, pts, closed);
+    line.salient = true;
+    const int li = static_cast<int>(out.lines.size());
+    // A closed loop repeats its first vertex: reuse the output index instead of copying it.
+    const int first = at;
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+      if (closed && i + 1 == pts.size()) {
+        line.vertices.push_back(first);
+        continue;
+      }
+      const int v = pts[i];
+      out.vertices.col(at) = cp.position.col(v);
+      out.vertex_type[at] = cp.type[v];
+      out.vertex_line[at] = li;
+      out.k[at] = cp.k[v];
+      out.e[at] = std::abs(cp.e_other[v]);
+      out.strength[at] = static_cast<float>(line.integral_k);
+      out.saliency[at] = cp.saliency[v];
+      line.vertices.push_back(at++);
+    }
+    rep.length_after += line.length;
+    out.lines.push_back(std::move(line));
+  }
+  out.vertices.conservativeResize(3, at);
+  out.vertex_type.resize(at);
+  out.vertex_line.resize(at);
+  out.k.conservativeResize(at);
+  out.e.conservativeResize(at);
+  out.strength.conservativeResize(at);
+  out.saliency.conservativeResize(at);
+  rep.lines_after = out.size();
+  rep.stage_seconds.push_back({"filtering", since(t0)});
+
+  rep.parameters = {{"dominance", params.dominance},
+                    {"min_edge_cos", params.min_edge_cos},
+                    {"merge_fraction", params.merge_fraction},
+                    {"link_k", params.link_k},
+                    {"link_radius", params.link_radius},
+                    {"direction_weight", params.direction_weight},
+                    {"max_link_angle_deg", params.max_link_angle_deg},
+                    {"min_cycle_length", params.min_cycle_length},
+                    {"prune_length", params.prune_length},
+                    {"max_gap", params.max_gap},
+                    {"gap_alpha_deg", params.gap_alpha_deg},
+                    {"gap_beta_deg", params.gap_beta_deg},
+                    {"gap_gamma_deg", params.gap_gamma_deg},
+                    {"threshold_value", params.threshold_value},
+                    {"saliency_curv_weight", params.saliency_curv_weight},
+                    {"saliency_var_weight", params.saliency_var_weight},
+                    {"saliency_scales", params.saliency_scales},
+                    {"saliency_lambda", params.saliency_lambda},
+                    {"knee_slope_ratio", params.knee_slope_ratio},
+                    {"knee_min_slope", params.knee_min_slope},
+                    {"weak_fraction", params.weak_fraction},
+                    {"min_line_length", params.min_line_length},
+                    {"region_radius", params.region_radius},
+                    {"region_top_fraction", params.region_top_fraction}};
+  report(1.0);
+  return out;
+}
+
+}  // namespace crest

@@ -1,0 +1,230 @@
+// Crest points: zero crossings of the extremalities on the edges of the neighbour graph
+// (Ohtake et al. 2004, section 6.2 of research/algorithms.md), then merging of crossings that
+// fall closer than a fraction of the spacing (many kNN edges cross a crest near one place).
+#include <crest/crest_lines.h>
+
+#include "detail/crest_points.h"
+#include "detail/crest_spatial_hash.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include <omp.h>
+
+namespace crest {
+
+namespace {
+
+struct Crossing {
+  int p, q;
+  float w;
+  CrestType type;
+};
+
+// Fixed-size chunks, so the concatenation order does not depend on the thread count.
+constexpr int kChunk = 2048;
+
+detail::CrestEnd endOf(const Eigen::Matrix3Xf& points, const CurvatureField& f, int i, bool ridge) {
+  detail::CrestEnd c;
+  c.x = points.col(i);
+  if (ridge) {
+    c.t = f.t_max.col(i);
+    c.k = f.k_max[i];
+    c.k_other = f.k_min[i];
+    c.e = f.e_max[i];
+  } else {
+    c.t = f.t_min.col(i);
+    c.k = f.k_min[i];
+    c.k_other = f.k_max[i];
+    c.e = f.e_min[i];
+  }
+  return c;
+}
+
+// b aligned with a (sign flip), for interpolating unoriented directions.
+Eigen::Vector3f aligned(const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return a.dot(b) < 0.0f ? -b : b; }
+
+}  // namespace
+
+Eigen::VectorXf localSpacing(const NeighborGraph& graph) {
+  const int n = graph.size();
+  Eigen::VectorXf nn(n);
+  for (int i = 0; i < n; ++i) nn[i] = graph.degree(i) > 0 ? std::sqrt(*graph.sqDistBegin(i)) : NAN;
+  Eigen::VectorXf s(n);
+  for (int i = 0; i < n; ++i) {
+    double sum = std::isfinite(nn[i]) ? nn[i] : 0.0;
+    int cnt = std::isfinite(nn[i]) ? 1 : 0;
+    for (const int* j = graph.begin(i); j != graph.end(i); ++j)
+      if (std::isfinite(nn[*j])) {
+        sum += nn[*j];
+        ++cnt;
+      }
+    s[i] = cnt > 0 ? static_cast<float>(sum / cnt) : NAN;
+  }
+  return s;
+}
+
+CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                            const CurvatureField& field, const CrestLineParams& params,
+                            const Eigen::VectorXf* saliency) {
+  const int n = static_cast<int>(points.cols());
+  if (graph.size() != n || field.size() != n)
+    throw std::invalid_argument("findCrestPoints: points, graph and field sizes differ");
+  params.validate();
+  const Eigen::VectorXf spacing = localSpacing(graph);
+  const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
+
+  // ---- crossings, chunk by chunk
+  const int chunks = (n + kChunk - 1) / kChunk;
+  std::vector<std::vector<Crossing>> found(chunks);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int c = 0; c < chunks; ++c) {
+    const int lo = c * kChunk, hi = std::min(n, lo + kChunk);
+    for (int p = lo; p < hi; ++p) {
+      if (!field.valid(p)) continue;
+      for (int t = 0; t < 2; ++t) {
+        const bool ridge = t == 0;
+        const detail::CrestEnd ep = endOf(points, field, p, ridge);
+        for (const int* it = graph.begin(p); it != graph.end(p); ++it) {
+          const int q = *it;
+          if (q <= p || !field.valid(q)) continue;
+          const float w = detail::crestCrossing(ep, endOf(points, field, q, ridge), ridge, params.dominance,
+                                                params.min_edge_cos);
+          if (w >= 0.0f) found[c].push_back({p, q, w, ridge ? CrestType::Ridge : CrestType::Valley});
+        }
+      }
+    }
+  }
+  std::vector<Crossing> all;
+  for (auto& v : found) all.insert(all.end(), v.begin(), v.end());
+  found.clear();
+
+  // ---- interpolated fields of every crossing
+  const int m = static_cast<int>(all.size());
+  CrestPoints raw;
+  raw.position.resize(3, m);
+  raw.direction.resize(3, m);
+  raw.normal.resize(3, m);
+  raw.type.resize(m);
+  raw.k.resize(m);
+  raw.k_other.resize(m);
+  raw.e.resize(m);
+  raw.e_other.resize(m);
+  raw.sharpness.resize(m);
+  raw.spacing.resize(m);
+  raw.saliency.setZero(m);
+  raw.edge.resize(m);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int i = 0; i < m; ++i) {
+    const Crossing& c = all[i];
+    const int p = c.p, q = c.q;
+    const float w = c.w, u = 1.0f - w;
+    const bool ridge = c.type == CrestType::Ridge;
+    const Eigen::Matrix3Xf& dir = ridge ? field.t_min : field.t_max;
+    const Eigen::VectorXf& k = ridge ? field.k_max : field.k_min;
+    const Eigen::VectorXf& ko = ridge ? field.k_min : field.k_max;
+    const Eigen::VectorXf& e = ridge ? field.e_max : field.e_min;
+    const Eigen::VectorXf& eo = ridge ? field.e_min : field.e_max;
+    raw.position.col(i) = u * points.col(p) + w * points.col(q);
+    raw.direction.col(i) = (u * dir.col(p) + w * aligned(dir.col(p), dir.col(q))).normalized();
+    raw.normal.col(i) = (u * field.normal.col(p) + w * aligned(field.normal.col(p), field.normal.col(q))).normalized();
+    raw.type[i] = c.type;
+    raw.k[i] = u * k[p] + w * k[q];
+    raw.k_other[i] = u * ko[p] + w * ko[q];
+    // Signed, aligned interpolation: the own e vanishes at the crossing by construction; the
+    // other one is taken along the crest direction (the other principal direction).
+    const Eigen::Vector3f& tp = (ridge ? field.t_max : field.t_min).col(p);
+    const Eigen::Vector3f& tq = (ridge ? field.t_max : field.t_min).col(q);
+    const float eq = tp.dot(tq) < 0.0f ? -e[q] : e[q];
+    const float eoq = dir.col(p).dot(dir.col(q)) < 0.0f ? -eo[q] : eo[q];
+    raw.e[i] = u * e[p] + w * eq;
+    raw.e_other[i] = u * eo[p] + w * eoq;
+    const float across = std::abs((points.col(q) - points.col(p)).dot(tp));
+    raw.sharpness[i] = across > 0.0f ? std::abs(e[p] - eq) / across : 0.0f;
+    raw.spacing[i] = u * spacing[p] + w * spacing[q];
+    if (saliency) raw.saliency[i] = u * (*saliency)[p] + w * (*saliency)[q];
+    raw.edge[i] = {p, q};
+  }
+  raw.crossings = m;
+  if (!(params.merge_fraction > 0.0f) || m == 0) return raw;
+
+  // ---- greedy merging in crossing order: a crossing joins the nearest earlier seed of its
+  // type within merge_fraction x spacing whose crest direction agrees; fields are averaged.
+  std::vector<float> sp(raw.spacing.data(), raw.spacing.data() + m);
+  std::nth_element(sp.begin(), sp.begin() + m / 2, sp.end());
+  const float cell = std::max(1e-30f, params.merge_fraction * sp[m / 2]);
+  detail::SpatialHash hash(cell);
+  std::vector<int> seed_of;  // cluster -> crossing index of its seed
+  std::vector<int> cluster(m);
+  for (int i = 0; i < m; ++i) {
+    const float r = params.merge_fraction * raw.spacing[i];
+    int best = -1;
+    float best_d2 = r * r;
+    hash.forEachNear(raw.position.col(i), r, [&](int cl) {
+      const int s = seed_of[cl];
+      if (raw.type[s] != raw.type[i]) return;
+      if (std::abs(raw.direction.col(s).dot(raw.direction.col(i))) < 0.7f) return;
+      const float d2 = (raw.position.col(s) - raw.position.col(i)).squaredNorm();
+      if (d2 <= best_d2 && (best < 0 || d2 < best_d2 || cl < best)) {
+        best = cl;
+        best_d2 = d2;
+      }
+    });
+    if (best < 0) {
+      best = static_cast<int>(seed_of.size());
+      seed_of.push_back(i);
+      hash.insert(raw.position.col(i), best);
+    }
+    cluster[i] = best;
+  }
+  const int nc = static_cast<int>(seed_of.size());
+  CrestPoints out;
+  out.crossings = m;
+  out.position.setZero(3, nc);
+  out.direction.setZero(3, nc);
+  out.normal.setZero(3, nc);
+  out.type.resize(nc);
+  out.k.setZero(nc);
+  out.k_other.setZero(nc);
+  out.e.setZero(nc);
+  out.e_other.setZero(nc);
+  out.sharpness.setZero(nc);
+  out.spacing.setZero(nc);
+  out.saliency.setZero(nc);
+  out.edge.resize(nc);
+  Eigen::VectorXf count = Eigen::VectorXf::Zero(nc);
+  for (int i = 0; i < m; ++i) {
+    const int c = cluster[i], s = seed_of[c];
+    out.position.col(c) += raw.position.col(i);
+    const bool flip = raw.direction.col(s).dot(raw.direction.col(i)) < 0.0f;
+    out.direction.col(c) += (flip ? -1.0f : 1.0f) * raw.direction.col(i);
+    out.normal.col(c) += aligned(raw.normal.col(s), raw.normal.col(i));
+    out.k[c] += raw.k[i];
+    out.k_other[c] += raw.k_other[i];
+    out.e[c] += raw.e[i];
+    out.e_other[c] += flip ? -raw.e_other[i] : raw.e_other[i];
+    out.sharpness[c] += raw.sharpness[i];
+    out.spacing[c] += raw.spacing[i];
+    out.saliency[c] += raw.saliency[i];
+    count[c] += 1.0f;
+  }
+  for (int c = 0; c < nc; ++c) {
+    const float inv = 1.0f / count[c];
+    out.position.col(c) *= inv;
+    out.direction.col(c).normalize();
+    out.normal.col(c).normalize();
+    out.k[c] *= inv;
+    out.k_other[c] *= inv;
+    out.e[c] *= inv;
+    out.e_other[c] *= inv;
+    out.sharpness[c] *= inv;
+    out.spacing[c] *= inv;
+    out.saliency[c] *= inv;
+    out.type[c] = raw.type[seed_of[c]];
+    out.edge[c] = raw.edge[seed_of[c]];
+  }
+  return out;
+}
+
+}  // namespace crest
