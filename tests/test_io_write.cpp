@@ -146,6 +146,10 @@ TEST(IoWrite, PolylinesObjAndVtk) {
             "# vtk DataFile Version 3.0\ncrest polylines\nASCII\nDATASET POLYDATA\nPOINTS 5 float\n"
             "0 0 0\n1 1 -1\n2 4 -2\n3 9 -3\n4 16 -4\nLINES 2 7\n3 0 1 2\n2 3 4\n"
             "POINT_DATA 5\nSCALARS k float 1\nLOOKUP_TABLE default\n1\n2\n3\n4\n5.5\n");
+  // The OBJ polyline file reads back as its vertices ('l' records carry no faces).
+  const SurfaceData s = readSurface(dir + "/l.obj");
+  EXPECT_TRUE(s.points == pl.vertices);
+  EXPECT_TRUE(s.triangles.empty());
 }
 
 // ---- problems shared by every reader ------------------------------------------------------
