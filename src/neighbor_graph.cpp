@@ -1,6 +1,9 @@
 // FLANN is used directly (single k-d tree, exact search) rather than through
-// pcl::search::KdTree: the PCL wrapper converts every query to a PointT and copies results
-// into std::vector per call, which apps/bench_neighbor_graph measures as slower.
+// pcl::search::KdTree: the PCL wrapper goes through FLANN's Matrix interface, which opens an
+// OpenMP region and allocates a result set per query, and copies the results into
+// std::vector per call. apps/bench_neighbor_graph measures both (kNN: ours ~2.6x faster on a
+// shuffled torus; the Matrix interface per query, as this file first did, was not faster
+// than PCL).
 #include <crest/neighbor_graph.h>
 
 #include <flann/flann.hpp>
@@ -96,8 +99,7 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
   for (int i = 0; i < n; ++i)
     if (finitePoint(points, i)) finite.push_back(i);
   const int nf = static_cast<int>(finite.size());
-  std::vector<std::vector<std::pair<float, int>>> lists(n);
-  if (nf < 2) return fromLists(lists);
+  if (nf < 2) return fromLists(std::vector<std::vector<std::pair<float, int>>>(n));
 
   Eigen::Matrix<float, 3, Eigen::Dynamic> data(3, nf);
   for (int j = 0; j < nf; ++j) data.col(j) = points.col(finite[j]);
@@ -107,15 +109,57 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
 
   // Query in Morton order: consecutive queries touch the same tree nodes.
   const std::vector<int> order = mortonOrder(points);
-  const bool knn = params.mode == NeighborhoodParams::Mode::Knn;
-  const int want = knn ? std::min(params.k + 1, nf) : 0;
-  const float r2 = params.radius * params.radius;
   flann::SearchParams sp(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
+  const int nthreads = resolveThreads(threads);
 
-#pragma omp parallel num_threads(resolveThreads(threads))
+  if (params.mode == NeighborhoodParams::Mode::Knn) {
+    // Every finite point gets exactly want - 1 neighbours (self dropped, or the farthest when
+    // duplicates crowd self out), so the CSR layout is known up front and each query writes its
+    // row in place. The tree is searched through findNeighbors with a reused result set: the
+    // Matrix interface would open an OpenMP region and allocate a result set per query.
+    const int want = std::min(params.k + 1, nf);
+    NeighborGraph g;
+    g.offsets.assign(n + 1, 0);
+    for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + (finitePoint(points, i) ? want - 1 : 0);
+    g.indices.resize(g.offsets.back());
+    g.sq_dists.resize(g.offsets.back());
+#pragma omp parallel num_threads(nthreads)
+    {
+      flann::KNNSimpleResultSet<float> rs(want);
+      std::vector<std::size_t> idx(want);
+      std::vector<float> dst(want);
+      std::vector<std::pair<float, int>> row;
+      row.reserve(want);
+#pragma omp for schedule(dynamic, 256)
+      for (int o = 0; o < n; ++o) {
+        const int i = order[o];
+        if (!finitePoint(points, i)) continue;
+        const Eigen::Vector3f q = points.col(i);
+        rs.clear();
+        index.findNeighbors(rs, q.data(), sp);
+        rs.copy(idx.data(), dst.data(), want);
+        row.clear();
+        for (int t = 0; t < want; ++t) {
+          const int j = finite[idx[t]];
+          if (j != i) row.emplace_back(dst[t], j);
+        }
+        row.resize(want - 1);
+        // Ties (duplicates, grids) in a fixed order whatever the tree did: distance, then index.
+        std::sort(row.begin(), row.end());
+        std::int64_t out = g.offsets[i];
+        for (const auto& [d, j] : row) {
+          g.indices[out] = j;
+          g.sq_dists[out++] = d;
+        }
+      }
+    }
+    return g;
+  }
+
+  const float r2 = params.radius * params.radius;
+  std::vector<std::vector<std::pair<float, int>>> lists(n);
+#pragma omp parallel num_threads(nthreads)
   {
-    std::vector<int> idx(std::max(want, 1));
-    std::vector<float> dst(std::max(want, 1));
     std::vector<std::vector<int>> ridx(1);
     std::vector<std::vector<float>> rdst(1);
 #pragma omp for schedule(dynamic, 256)
@@ -125,26 +169,14 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
       Eigen::Vector3f q = points.col(i);
       flann::Matrix<float> query(q.data(), 1, 3);
       auto& out = lists[i];
-      if (knn) {
-        flann::Matrix<int> mi(idx.data(), 1, want);
-        flann::Matrix<float> md(dst.data(), 1, want);
-        index.knnSearch(query, mi, md, want, sp);
-        out.reserve(want);
-        for (int t = 0; t < want; ++t) {
-          const int j = finite[idx[t]];
-          if (j != i) out.emplace_back(dst[t], j);
-        }
-        if (static_cast<int>(out.size()) == want) out.pop_back();  // self was not returned (duplicates)
-      } else {
-        index.radiusSearch(query, ridx, rdst, r2, sp);
-        for (std::size_t t = 0; t < ridx[0].size(); ++t) {
-          const int j = finite[ridx[0][t]];
-          if (j != i) out.emplace_back(rdst[0][t], j);
-        }
-        if (params.max_k > 0 && static_cast<int>(out.size()) > params.max_k) out.resize(params.max_k);
+      index.radiusSearch(query, ridx, rdst, r2, sp);
+      for (std::size_t t = 0; t < ridx[0].size(); ++t) {
+        const int j = finite[ridx[0][t]];
+        if (j != i) out.emplace_back(rdst[0][t], j);
       }
-      // Ties (duplicates, grids) in a fixed order whatever the tree did: distance, then index.
+      // Ties in a fixed order (distance, then index) before the max_k cut.
       std::sort(out.begin(), out.end());
+      if (params.max_k > 0 && static_cast<int>(out.size()) > params.max_k) out.resize(params.max_k);
     }
   }
   return fromLists(lists);

@@ -94,30 +94,45 @@ void propagateOrientation(const NeighborGraph& sym, const std::vector<int>& seed
   }
 }
 
-// The viewpoint rule of estimateNormals (orientTowardsViewpoint plus propagation to grazing points).
-void orientTowardsViewpointOnGraph(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                   const Eigen::Vector3f& viewpoint, Eigen::Matrix3Xf& normals) {
-  orientTowardsViewpoint(points, viewpoint, normals);
-  // Near the silhouette the line of sight grazes the surface and the sign of n . (v - p) is
-  // decided by the noise of the normal; there the orientation comes from confident neighbours
-  // (line of sight within ~72 degrees of the normal) by propagation instead.
-  constexpr float kConfidentCos = 0.3f;
+// Points not marked `oriented` (and with a normal) take their sign by propagation from the
+// oriented ones; those in components without an oriented point keep theirs.
+void propagateFromOriented(const NeighborGraph& graph, const std::vector<char>& oriented, Eigen::Matrix3Xf& normals) {
   const NeighborGraph sym = graph.symmetrized();
   const int n = sym.size();
   std::vector<char> done(n, 0);
   std::vector<int> seeds, reached;
   for (int i = 0; i < n; ++i) {
-    if (!normals.col(i).allFinite()) {
-      done[i] = 1;
-      continue;
-    }
-    const Eigen::Vector3f to_eye = viewpoint - points.col(i);
-    if (normals.col(i).dot(to_eye) >= kConfidentCos * to_eye.norm()) {
-      done[i] = 1;
-      seeds.push_back(i);
-    }
+    if (!normals.col(i).allFinite() || oriented[i]) done[i] = 1;
+    if (normals.col(i).allFinite() && oriented[i]) seeds.push_back(i);
   }
   propagateOrientation(sym, seeds, done, normals, reached);
+}
+
+// The viewpoint rule of estimateNormals. Near the silhouette the line of sight grazes the
+// surface and the sign of n . (v - p) is decided by the noise of the normal; there the
+// orientation comes by propagation from confident points (line of sight within ~72 degrees of
+// the normal) instead.
+void orientTowardsViewpointOnGraph(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                   const Eigen::Vector3f& viewpoint, Eigen::Matrix3Xf& normals) {
+  constexpr float kConfidentCos = 0.3f;
+  orientTowardsViewpoint(points, viewpoint, normals);
+  std::vector<char> confident(points.cols(), 0);
+  for (int i = 0; i < points.cols(); ++i) {
+    const Eigen::Vector3f to_eye = viewpoint - points.col(i);
+    confident[i] = normals.col(i).dot(to_eye) >= kConfidentCos * to_eye.norm();
+  }
+  propagateFromOriented(graph, confident, normals);
+}
+
+// The face rule of estimateNormals: points that no triangle touches (stray vertices of a
+// soup) take their sign from the face-oriented points through the graph.
+void orientByFacesOnGraph(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                          const std::vector<std::array<int, 3>>& triangles, Eigen::Matrix3Xf& normals) {
+  orientByFaces(points, triangles, normals);
+  std::vector<char> in_face(points.cols(), 0);
+  for (const auto& t : triangles)
+    for (int v : t) in_face[v] = 1;
+  propagateFromOriented(graph, in_face, normals);
 }
 
 }  // namespace
@@ -156,7 +171,7 @@ NormalResult estimateNormals(const Eigen::Matrix3Xf& points, const NeighborGraph
   switch (mode) {
     case O::Viewpoint: orientTowardsViewpointOnGraph(points, graph, params.viewpoint, r.normals); break;
     case O::Faces:
-      if (triangles) orientByFaces(points, *triangles, r.normals);
+      if (triangles) orientByFacesOnGraph(points, graph, *triangles, r.normals);
       break;
     case O::Mst: orientByPropagation(points, graph, r.normals); break;
     case O::None:

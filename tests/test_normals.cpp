@@ -140,8 +140,10 @@ TEST(NormalOrientation, TowardsTheViewpoint) {
 
 TEST(NormalOrientation, FromFaceWinding) {
   // A latitude-longitude triangulated sphere, wound counter-clockwise seen from outside.
-  const int nu = 24, nv = 12;
-  Eigen::Matrix3Xf p(3, nu * (nv - 1) + 2);
+  // 40 stray vertices on the sphere belong to no triangle: they take the orientation of the
+  // face-oriented points through the graph.
+  const int nu = 24, nv = 12, stray = 40;
+  Eigen::Matrix3Xf p(3, nu * (nv - 1) + 2 + stray);
   std::vector<std::array<int, 3>> tri;
   for (int j = 1; j < nv; ++j)
     for (int i = 0; i < nu; ++i) {
@@ -151,6 +153,11 @@ TEST(NormalOrientation, FromFaceWinding) {
   const int north = nu * (nv - 1), south = north + 1;
   p.col(north) = Eigen::Vector3f(0, 0, 1);
   p.col(south) = Eigen::Vector3f(0, 0, -1);
+  std::mt19937_64 rng(4);
+  for (int t = 0; t < stray; ++t) {
+    const double u = 2 * kPi * double(rng() >> 11) * 0x1.0p-53, z = 2 * double(rng() >> 11) * 0x1.0p-53 - 1;
+    p.col(south + 1 + t) = Eigen::Vector3f(std::sqrt(1 - z * z) * std::cos(u), std::sqrt(1 - z * z) * std::sin(u), z);
+  }
   auto id = [&](int j, int i) { return (j - 1) * nu + (i % nu); };
   for (int i = 0; i < nu; ++i) {
     tri.push_back({north, id(1, i), id(1, i + 1)});
@@ -181,6 +188,12 @@ TEST(NormalOrientation, FromFaceWinding) {
   for (auto& t : tri) std::swap(t[1], t[2]);
   r = estimateNormals(p, g, np, &tri);
   for (int i = 0; i < p.cols(); ++i) EXPECT_LT(r.normals.col(i).dot(p.col(i)), 0) << i;
+  // Without the propagation the stray points would keep the arbitrary PCA sign.
+  NormalResult bare = estimatePcaNormals(p, g);
+  orientByFaces(p, tri, bare.normals);
+  int stray_inward = 0;
+  for (int t = 0; t < stray; ++t) stray_inward += bare.normals.col(south + 1 + t).dot(p.col(south + 1 + t)) < 0;
+  std::printf("  stray vertices with the bare face rule: %d of %d inward (reversed winding)\n", stray_inward, stray);
 }
 
 TEST(PcaNormals, ExactOnAPlaneAndInvalidWhenDegenerate) {
