@@ -30,6 +30,8 @@ void CrestLineParams::validate() const {
   };
   req(dominance >= 1.0f, "dominance", ">= 1");
   req(min_edge_cos >= 0.0f && min_edge_cos < 1.0f, "min_edge_cos", "in [0, 1)");
+  req(umbilic_ratio >= 0.0f && umbilic_ratio < 1.0f, "umbilic_ratio", "in [0, 1)");
+  req(smooth_e_passes >= 0 && smooth_e_passes <= 100, "smooth_e_passes", "in [0, 100]");
   req(merge_fraction >= 0.0f && merge_fraction <= 2.0f, "merge_fraction", "in [0, 2]");
   req(link_k >= 1, "link_k", ">= 1");
   req(link_radius > 0.0f, "link_radius", "> 0");
@@ -152,7 +154,7 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
   rep.stage_seconds.push_back({"symmetrize", since(t0)});
 
   t0 = Clock::now();
-  Eigen::VectorXf saliency = crestSaliency(points, sym, field, params, &rep.saliency_median_curvature);
+  Eigen::VectorXf saliency = crestSaliency(points, sym, field, params, &rep.saliency_curvature_scale);
   rep.stage_seconds.push_back({"saliency", since(t0)});
   report(0.25);
 
@@ -287,6 +289,8 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
 
   rep.parameters = {{"dominance", params.dominance},
                     {"min_edge_cos", params.min_edge_cos},
+                    {"umbilic_ratio", params.umbilic_ratio},
+                    {"smooth_e_passes", params.smooth_e_passes},
                     {"merge_fraction", params.merge_fraction},
                     {"link_k", params.link_k},
                     {"link_radius", params.link_radius},

@@ -45,6 +45,32 @@ detail::CrestEnd endOf(const Eigen::Matrix3Xf& points, const CurvatureField& f, 
 // b aligned with a (sign flip), for interpolating unoriented directions.
 Eigen::Vector3f aligned(const Eigen::Vector3f& a, const Eigen::Vector3f& b) { return a.dot(b) < 0.0f ? -b : b; }
 
+// Jacobi passes of neighbour averaging of e_max and e_min; a neighbour's e enters with the
+// weight t_i . t_j, which aligns its sign and discounts neighbours whose direction disagrees.
+void smoothExtremalities(const NeighborGraph& graph, CurvatureField& f, int passes, int threads) {
+  const int n = f.size();
+  for (int pass = 0; pass < passes; ++pass) {
+    Eigen::VectorXf emax = f.e_max, emin = f.e_min;
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (int i = 0; i < n; ++i) {
+      if (!f.valid(i)) continue;
+      double smax = f.e_max[i], smin = f.e_min[i], wmax = 1.0, wmin = 1.0;
+      for (const int* j = graph.begin(i); j != graph.end(i); ++j) {
+        if (!f.valid(*j) || !std::isfinite(f.e_max[*j]) || !std::isfinite(f.e_min[*j])) continue;
+        const float cmax = f.t_max.col(i).dot(f.t_max.col(*j)), cmin = f.t_min.col(i).dot(f.t_min.col(*j));
+        smax += cmax * f.e_max[*j];
+        wmax += std::abs(cmax);
+        smin += cmin * f.e_min[*j];
+        wmin += std::abs(cmin);
+      }
+      emax[i] = static_cast<float>(smax / wmax);
+      emin[i] = static_cast<float>(smin / wmin);
+    }
+    f.e_max.swap(emax);
+    f.e_min.swap(emin);
+  }
+}
+
 }  // namespace
 
 Eigen::VectorXf localSpacing(const NeighborGraph& graph) {
@@ -74,6 +100,12 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
   params.validate();
   const Eigen::VectorXf spacing = localSpacing(graph);
   const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
+  CurvatureField smoothed;
+  if (params.smooth_e_passes > 0) {
+    smoothed = field;
+    smoothExtremalities(graph, smoothed, params.smooth_e_passes, threads);
+  }
+  const CurvatureField& f = params.smooth_e_passes > 0 ? smoothed : field;
 
   // ---- crossings, chunk by chunk
   const int chunks = (n + kChunk - 1) / kChunk;
@@ -82,15 +114,15 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
   for (int c = 0; c < chunks; ++c) {
     const int lo = c * kChunk, hi = std::min(n, lo + kChunk);
     for (int p = lo; p < hi; ++p) {
-      if (!field.valid(p)) continue;
+      if (!f.valid(p)) continue;
       for (int t = 0; t < 2; ++t) {
         const bool ridge = t == 0;
-        const detail::CrestEnd ep = endOf(points, field, p, ridge);
+        const detail::CrestEnd ep = endOf(points, f, p, ridge);
         for (const int* it = graph.begin(p); it != graph.end(p); ++it) {
           const int q = *it;
-          if (q <= p || !field.valid(q)) continue;
-          const float w = detail::crestCrossing(ep, endOf(points, field, q, ridge), ridge, params.dominance,
-                                                params.min_edge_cos);
+          if (q <= p || !f.valid(q)) continue;
+          const float w = detail::crestCrossing(ep, endOf(points, f, q, ridge), ridge, params.dominance,
+                                                params.min_edge_cos, params.umbilic_ratio);
           if (w >= 0.0f) found[c].push_back({p, q, w, ridge ? CrestType::Ridge : CrestType::Valley});
         }
       }
@@ -121,21 +153,21 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
     const int p = c.p, q = c.q;
     const float w = c.w, u = 1.0f - w;
     const bool ridge = c.type == CrestType::Ridge;
-    const Eigen::Matrix3Xf& dir = ridge ? field.t_min : field.t_max;
-    const Eigen::VectorXf& k = ridge ? field.k_max : field.k_min;
-    const Eigen::VectorXf& ko = ridge ? field.k_min : field.k_max;
-    const Eigen::VectorXf& e = ridge ? field.e_max : field.e_min;
-    const Eigen::VectorXf& eo = ridge ? field.e_min : field.e_max;
+    const Eigen::Matrix3Xf& dir = ridge ? f.t_min : f.t_max;
+    const Eigen::VectorXf& k = ridge ? f.k_max : f.k_min;
+    const Eigen::VectorXf& ko = ridge ? f.k_min : f.k_max;
+    const Eigen::VectorXf& e = ridge ? f.e_max : f.e_min;
+    const Eigen::VectorXf& eo = ridge ? f.e_min : f.e_max;
     raw.position.col(i) = u * points.col(p) + w * points.col(q);
     raw.direction.col(i) = (u * dir.col(p) + w * aligned(dir.col(p), dir.col(q))).normalized();
-    raw.normal.col(i) = (u * field.normal.col(p) + w * aligned(field.normal.col(p), field.normal.col(q))).normalized();
+    raw.normal.col(i) = (u * f.normal.col(p) + w * aligned(f.normal.col(p), f.normal.col(q))).normalized();
     raw.type[i] = c.type;
     raw.k[i] = u * k[p] + w * k[q];
     raw.k_other[i] = u * ko[p] + w * ko[q];
     // Signed, aligned interpolation: the own e vanishes at the crossing by construction; the
     // other one is taken along the crest direction (the other principal direction).
-    const Eigen::Vector3f& tp = (ridge ? field.t_max : field.t_min).col(p);
-    const Eigen::Vector3f& tq = (ridge ? field.t_max : field.t_min).col(q);
+    const Eigen::Vector3f& tp = (ridge ? f.t_max : f.t_min).col(p);
+    const Eigen::Vector3f& tq = (ridge ? f.t_max : f.t_min).col(q);
     const float eq = tp.dot(tq) < 0.0f ? -e[q] : e[q];
     const float eoq = dir.col(p).dot(dir.col(q)) < 0.0f ? -eo[q] : eo[q];
     raw.e[i] = u * e[p] + w * eq;

@@ -15,7 +15,7 @@ namespace crest {
 
 Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                               const CurvatureField& field, const CrestLineParams& params,
-                              double* median_curvature) {
+                              double* curvature_scale) {
   const int n = static_cast<int>(points.cols());
   const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
   Eigen::VectorXf c = Eigen::VectorXf::Zero(n);
@@ -27,9 +27,14 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
     }
   Eigen::VectorXf s = Eigen::VectorXf::Zero(n);
   if (valid_c.empty()) return s;
-  std::nth_element(valid_c.begin(), valid_c.begin() + valid_c.size() / 2, valid_c.end());
-  const double med = std::max(1e-30, static_cast<double>(valid_c[valid_c.size() / 2]));
-  if (median_curvature) *median_curvature = med;
+  // The curvature scale: mean of max |k| without the top 1 % (bad fits). Not the median: on
+  // shapes made mostly of flat faces (a box) the median is ~0.
+  const std::size_t k99 = std::min(valid_c.size() - 1, static_cast<std::size_t>(0.99 * valid_c.size()));
+  std::nth_element(valid_c.begin(), valid_c.begin() + k99, valid_c.end());
+  double trimmed = 0.0;
+  for (std::size_t i = 0; i <= k99; ++i) trimmed += valid_c[i];
+  const double med = std::max(1e-30, trimmed / (k99 + 1));
+  if (curvature_scale) *curvature_scale = med;
 
   // Gaussian averages by diffusion: each pass averages a point with its valid graph neighbours
   // (uniform weights), adding a per-pass variance v measured on the graph; K lambda h sigma

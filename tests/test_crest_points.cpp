@@ -93,7 +93,7 @@ void printLines(const char* name, const crest::CrestLines& cl) {
   const auto& r = cl.report;
   std::printf("%s: crest points %d, lines %d -> %d, length %.3f -> %.3f, knee T %.3f, median |k| %.3f\n", name,
               r.crest_points, r.lines_before, r.lines_after, r.length_before, r.length_after, r.saliency_threshold,
-              r.saliency_median_curvature);
+              r.saliency_curvature_scale);
   for (int i = 0; i < cl.size() && i < 12; ++i) {
     const auto& l = cl.lines[i];
     std::printf("  line %d %s closed %d verts %zu length %.3f T1 %.4g T2 %.4g int|k| %.4g S %.3f\n", i,

@@ -48,6 +48,10 @@ struct CrestLineParams {
   // ---- crest points (zero crossings on graph edges)
   float dominance = 1.0f;       ///< ridge: k_max > dominance |k_min| at both ends (valley mirrored); >= 1
   float min_edge_cos = 0.2f;    ///< skip edges with |cos(edge, t_p)| below this (nearly orthogonal to t)
+  float umbilic_ratio = 0.1f;   ///< skip ends with |k_max - k_min| < ratio (|k_max| + |k_min|):
+                                ///< near umbilics t and e are undefined
+  int smooth_e_passes = 2;      ///< passes of direction-aligned neighbour averaging of e before the
+                                ///< zero crossings (Hildebrandt et al. 2005; 0 = off)
   float merge_fraction = 0.5f;  ///< merge crossings of one type closer than this x spacing (0 = off)
   // ---- linking (minimum spanning graph per type)
   int link_k = 10;                   ///< candidate partners per crest point (kNN among crest points)
@@ -119,7 +123,7 @@ struct CrestLines {
     double threshold_T1 = 0.0, threshold_T2 = 0.0;   ///< user thresholds (0 if unused)
     double threshold_length = 0.0;
     double saliency_threshold = 0.0;  ///< Auto: the knee T (inf: no knee, nothing salient)
-    double saliency_median_curvature = 0.0;  ///< the |k| that normalises Curv and Var (1/length)
+    double saliency_curvature_scale = 0.0;  ///< the |k| m that normalises Curv and Var (1/length)
     double region_threshold = 0.0;    ///< regional strong threshold on S (0 if no region)
     double mean_spacing = 0.0;
     std::string mode;
@@ -184,13 +188,13 @@ struct CrestPolyline {
 std::vector<CrestPolyline> linkCrestPoints(const CrestPoints& cp, const CrestLineParams& params = {});
 
 /// Per-point saliency S = w_c Curv + w_v Var with Curv = max(|k_max|, |k_min|) / m and
-/// Var = sum_K |G(K+1) - G(K)| / m, m the median of max |k| over valid points (so S is
-/// dimensionless). G(K) is a Gaussian average of max |k| at sigma = K lambda x spacing,
+/// Var = sum_K |G(K+1) - G(K)| / m, m the mean of max |k| over valid points without the top
+/// 1 % (so S is dimensionless). G(K) is a Gaussian average of max |k| at sigma = K lambda x spacing,
 /// realised by repeated neighbour averaging on the graph (deterministic). Invalid points: 0.
-/// `median_curvature` (optional) receives m.
+/// `curvature_scale` (optional) receives m.
 Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                               const CurvatureField& field, const CrestLineParams& params = {},
-                              double* median_curvature = nullptr);
+                              double* curvature_scale = nullptr);
 
 /// The sorted-curve knee: values sorted ascending against rank in [0, 1]; in the upper half, a
 /// coarse-to-fine search for the first segment whose slope exceeds `slope_ratio` times the

@@ -23,9 +23,15 @@ struct CrestEnd {
 /// Returns the weight w in [0, 1] of q in the crossing x = (1 - w) p + w q, or a negative value
 /// when the edge holds no crest point of this type. `ridge` selects the maximum (ridge) or
 /// minimum (valley) test. `dominance` >= 1 sharpens the curvature condition, `min_edge_cos`
-/// rejects edges nearly orthogonal to t_p.
+/// rejects edges nearly orthogonal to t_p, `umbilic_ratio` ends with
+/// |k_max - k_min| < umbilic_ratio (|k_max| + |k_min|).
 inline float crestCrossing(const CrestEnd& p, const CrestEnd& q, bool ridge, float dominance,
-                           float min_edge_cos) {
+                           float min_edge_cos, float umbilic_ratio = 0.0f) {
+  // Near umbilics the principal directions (and so e) are undefined.
+  auto umbilic = [umbilic_ratio](const CrestEnd& c) {
+    return !(std::abs(c.k - c.k_other) >= umbilic_ratio * (std::abs(c.k) + std::abs(c.k_other)));
+  };
+  if (umbilic(p) || umbilic(q)) return -1.0f;
   // Curvature condition at both ends: the crest curvature dominates the other one.
   if (ridge) {
     if (!(p.k > dominance * std::abs(p.k_other)) || !(q.k > dominance * std::abs(q.k_other))) return -1.0f;
