@@ -238,6 +238,28 @@ class Args {
     return out;
   }
 
+  /// WxH (e.g. 960x720), each side in [lo, hi].
+  std::pair<int, int> size(const std::string& name, std::pair<int, int> def, int lo, int hi) const {
+    if (!has(name)) return def;
+    const std::string v = str(name);
+    const auto x = v.find('x');
+    long long w = 0, h = 0;
+    bool ok = x != std::string::npos && x > 0 && x + 1 < v.size();
+    if (ok) {
+      char* end = nullptr;
+      w = std::strtoll(v.c_str(), &end, 10);
+      ok = end == v.c_str() + x;
+      h = std::strtoll(v.c_str() + x + 1, &end, 10);
+      ok = ok && *end == '\0' && std::isdigit(static_cast<unsigned char>(v[0])) &&
+           std::isdigit(static_cast<unsigned char>(v[x + 1]));
+    }
+    if (!ok || w < lo || h < lo || w > hi || h > hi)
+      throw UsageError("--" + name + ": expected WxH with " + std::to_string(lo) + " <= W, H <= " +
+                       std::to_string(hi) + " (e.g. " + std::to_string(def.first) + "x" +
+                       std::to_string(def.second) + "), got '" + v + "'");
+    return {static_cast<int>(w), static_cast<int>(h)};
+  }
+
   int threads() const { return static_cast<int>(integer("threads", 0, 0, 4096)); }
   bool quiet() const { return flag("quiet"); }
   bool verbose() const { return flag("verbose") && !quiet(); }

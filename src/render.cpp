@@ -286,7 +286,7 @@ Image render(const RenderInput& in, const RenderParams& p) {
   const float min_side = static_cast<float>(std::min(p.width, p.height));
   const float radius = p.point_radius_px > 0.0f
                            ? p.point_radius_px
-                           : std::min(0.03f * min_side, std::max(1.0f, 1.1f * static_cast<float>(spacing) * scale));
+                           : std::min(0.03f * min_side, std::max(1.0f, 2.0f * static_cast<float>(spacing) * scale));
 
   // Scalar range (robust by default) and map type.
   float smin = p.scalar_min, smax = p.scalar_max;

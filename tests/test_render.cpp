@@ -90,7 +90,7 @@ TEST_F(RenderSphere, DiscLineAndBackgroundWhereExpected) {
         ++inside;
         inside_drawn += isGrey(px);
       }
-      if (d > r + 4.0f) {
+      if (d > r + 6.0f) {  // splats of the silhouette points reach a few pixels out
         ++outside;
         outside_drawn += !isBackground(px);
       }
