@@ -86,7 +86,8 @@ CurvatureResult estimateCurvature(const std::string& path, const SurfaceData& s,
     r = computeCurvature(in, p);
   } catch (const std::invalid_argument& e) {
     if (p.method != CurvatureMethod::Jet && std::string(e.what()).find("not available") != std::string::npos)
-      throw NotAvailable(std::string("--method ") + toString(p.method) + " is not available yet in this build");
+      throw UsageError(std::string("--method ") + toString(p.method) +
+                       ": this estimator is not available yet in this build (use --method jet)");
     throw DataError(path + ": cannot estimate curvature: " + e.what());
   }
   bar.finish();
