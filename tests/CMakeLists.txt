@@ -38,3 +38,14 @@ set_tests_properties(consumer_install PROPERTIES FIXTURES_SETUP consumer_prefix)
 set_tests_properties(consumer_configure PROPERTIES FIXTURES_REQUIRED consumer_prefix FIXTURES_SETUP consumer_cfg)
 set_tests_properties(consumer_build PROPERTIES FIXTURES_REQUIRED consumer_cfg FIXTURES_SETUP consumer_bin TIMEOUT 900)
 set_tests_properties(consumer_run PROPERTIES FIXTURES_REQUIRED consumer_bin)
+
+# The README's C++ example (apps/examples/*.cpp -> example_<name>): built with the apps and run
+# here; each example checks its own result and exits non-zero if it is wrong.
+file(GLOB CREST_EXAMPLE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/apps/examples/*.cpp)
+foreach(src ${CREST_EXAMPLE_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  if(TARGET example_${name})
+    add_test(NAME example_${name} COMMAND example_${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+    set_tests_properties(example_${name} PROPERTIES TIMEOUT 120)
+  endif()
+endforeach()
