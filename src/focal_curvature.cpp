@@ -1,0 +1,190 @@
+#include <crest/focal_curvature.h>
+
+#include <crest/jet_fit.h>
+
+#include "detail/focal_kernels.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <omp.h>
+
+namespace crest {
+
+void FocalParams::validate() const {
+  laplacian.validate();
+  if (lowpass_modes < 0) throw std::invalid_argument("FocalParams.lowpass_modes must be >= 0");
+  if (normal_degree < 2 || normal_degree > 4) throw std::invalid_argument("FocalParams.normal_degree must be 2, 3 or 4");
+  if (jacobian_neighbors < 0) throw std::invalid_argument("FocalParams.jacobian_neighbors must be >= 0");
+}
+
+Eigen::Matrix3Xf pointwiseNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                  const Eigen::Matrix3Xf& normal_guess, int degree, int threads) {
+  JetParams jp;
+  jp.degree = degree;
+  jp.robust = RobustLoss::None;
+  jp.adaptive_scale = false;
+  const CurvatureField f = estimateJetCurvature(points, graph, normal_guess, jp, threads);
+  Eigen::Matrix3Xf n = normal_guess;
+  for (int i = 0; i < f.size(); ++i)
+    if (f.valid(i) && f.normal.col(i).allFinite()) n.col(i) = f.normal.col(i);
+  return n;
+}
+
+namespace {
+
+int resolveThreads(int threads) { return threads > 0 ? threads : omp_get_max_threads(); }
+
+Eigen::Matrix3Xf neighbourAverage(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, int threads) {
+  Eigen::Matrix3Xf out = points;
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int i = 0; i < graph.size(); ++i) {
+    if (!points.col(i).allFinite() || graph.degree(i) == 0) continue;
+    Eigen::Vector3d s = points.col(i).cast<double>();
+    for (const int* j = graph.begin(i); j != graph.end(i); ++j) s += points.col(*j).cast<double>();
+    out.col(i) = (s / (graph.degree(i) + 1)).cast<float>();
+  }
+  return out;
+}
+
+// Positions projected on the lowest `modes` eigenvectors of the Laplacian (M-orthogonal
+// projection: x <- Phi Phi^T M x).
+Eigen::Matrix3Xf spectralLowpass(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                 const Eigen::Matrix3Xf& normals, const LaplacianParams& lp, int modes) {
+  const PointLaplacian L = buildPointLaplacian(points, laplacianGraph(points, graph, lp), normals, lp);
+  const LaplacianSpectrum sp = smallestEigenpairs(L, std::min(modes, L.size() - 1));
+  if (!sp.converged) return points;
+  const Eigen::MatrixXd x = points.cast<double>().transpose();
+  const Eigen::MatrixXd coeff = sp.eigenvectors.transpose() * (L.mass.asDiagonal() * x);
+  return (sp.eigenvectors * coeff).transpose().cast<float>();
+}
+
+}  // namespace
+
+CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, const NeighborGraph& graph,
+                                      const Eigen::Matrix3Xf& normal_guess, const FocalParams& params, int threads,
+                                      const ProgressCallback& progress) {
+  params.validate();
+  const int n = graph.size();
+  if (input_points.cols() != n || normal_guess.cols() != n)
+    throw std::invalid_argument("estimateFocalCurvature: points, graph and normals differ in size");
+  const int nt = resolveThreads(threads);
+  LaplacianParams lp = params.laplacian;
+  lp.threads = nt;
+
+  if (progress) progress("curvature", 0.0);
+  Eigen::Matrix3Xf points = params.presmooth ? neighbourAverage(input_points, graph, nt) : input_points;
+  if (params.lowpass_modes > 0) points = spectralLowpass(points, graph, normal_guess, lp, params.lowpass_modes);
+  const Eigen::Matrix3Xf normals =
+      params.refine_normals ? pointwiseNormals(points, graph, normal_guess, params.normal_degree, nt) : normal_guess;
+  if (progress) progress("curvature", 0.3);
+
+  // s and q from one application of the operator to [x y z nx ny nz].
+  const PointLaplacian L = buildPointLaplacian(points, laplacianGraph(points, graph, lp), normals, lp);
+  Eigen::MatrixXd f(n, 6);
+  f.leftCols(3) = points.cast<double>().transpose();
+  f.rightCols(3) = normals.cast<double>().transpose();
+  for (int i = 0; i < n; ++i)
+    if (!f.row(i).allFinite()) f.row(i).setZero();  // invalid points have empty rows anyway
+  const Eigen::MatrixXd lf = L.apply(f);
+  if (progress) progress("curvature", 0.7);
+
+  CurvatureField out;
+  out.resize(n, EstimateQuality::FitFailed);
+  Eigen::VectorXd kmax(n), kmin(n);
+  std::vector<char> ok(n, 0);
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+    if (!input_points.col(i).allFinite()) continue;
+    if (!nrm.allFinite() || !(L.area[i] > 0.0)) continue;
+    const double s = -lf.row(i).head<3>().dot(nrm);
+    const double q = -lf.row(i).tail<3>().dot(nrm);
+    const double root = std::sqrt(std::max(0.0, 2.0 * q - s * s));
+    kmax[i] = 0.5 * (s + root);
+    kmin[i] = 0.5 * (s - root);
+    ok[i] = std::isfinite(kmax[i]) && std::isfinite(kmin[i]);
+  }
+
+  const int jn = params.jacobian_neighbors;
+  const bool area_element = params.derivative == FocalParams::Derivative::AreaElement;
+#pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
+  for (int i = 0; i < n; ++i) {
+    if (!input_points.col(i).allFinite()) {
+      out.invalidate(i, EstimateQuality::NonFinitePoint);
+      continue;
+    }
+    if (!ok[i]) {
+      out.invalidate(i, normals.col(i).allFinite() ? EstimateQuality::TooFewNeighbors : EstimateQuality::NoNormal);
+      continue;
+    }
+    const Eigen::Vector3d p = points.col(i).cast<double>();
+    const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+    Eigen::Vector3d e1, e2;
+    detail::tangentBasis(nrm, e1, e2);
+    const double k[2] = {kmax[i], kmin[i]};
+    // Focal points relative to p: f - p = -n / k (|k| floored: a flat point's focal point is
+    // at infinity, but its neighbours' differences stay finite in double).
+    auto focal = [](const Eigen::Vector3d& nn, double kk) {
+      const double kf = std::abs(kk) > 1e-12 ? kk : (kk < 0 ? -1e-12 : 1e-12);
+      return Eigen::Vector3d(-nn / kf);
+    };
+    detail::LinearFit2<3> fit[2];
+    const int deg = jn > 0 ? std::min(jn, graph.degree(i)) : graph.degree(i);
+    const int* nb = graph.begin(i);
+    const Eigen::Vector3d fi[2] = {focal(nrm, k[0]), focal(nrm, k[1])};
+    for (int a = 0; a < deg; ++a) {
+      const int j = nb[a];
+      if (!ok[j]) continue;
+      const Eigen::Vector3d d = points.col(j).cast<double>() - p;
+      const Eigen::Vector2d x(d.dot(e1), d.dot(e2));
+      const Eigen::Vector3d nj = normals.col(j).cast<double>();
+      const double kj[2] = {kmax[j], kmin[j]};
+      for (int sfc = 0; sfc < 2; ++sfc) {
+        if ((kj[sfc] > 0) != (k[sfc] > 0)) continue;  // other sheet of the focal surface
+        fit[sfc].add(x, d + focal(nj, kj[sfc]) - fi[sfc]);
+      }
+    }
+    Eigen::Matrix<double, 3, 2> J[2];
+    double res2 = 0.0;
+    const bool have[2] = {fit[0].count >= 3 && fit[0].solve(J[0], &res2), fit[1].count >= 3 && fit[1].solve(J[1])};
+    if (!have[0] || !have[1]) {
+      out.invalidate(i, EstimateQuality::TooFewNeighbors);
+      continue;
+    }
+    // Shape operator from the tangential blocks: W = k (I - E^T J), averaged over both sheets.
+    Eigen::Matrix<double, 3, 2> basis;
+    basis << e1, e2;
+    Eigen::Matrix2d w = Eigen::Matrix2d::Zero();
+    for (int sfc = 0; sfc < 2; ++sfc) w += 0.5 * k[sfc] * (Eigen::Matrix2d::Identity() - basis.transpose() * J[sfc]);
+    const double theta = detail::eigenAngle2(w(0, 0), 0.5 * (w(0, 1) + w(1, 0)), w(1, 1));
+    const Eigen::Vector2d a_max(std::cos(theta), std::sin(theta)), a_min(-a_max.y(), a_max.x());
+    const Eigen::Vector3d tmax = basis * a_max, tmin = basis * a_min;  // tmax x tmin = n
+    double emax, emin;
+    if (area_element) {
+      const Eigen::Vector3d dmax = J[0].col(0).cross(J[0].col(1)), dmin = J[1].col(0).cross(J[1].col(1));
+      const double gap = k[0] - k[1];
+      emax = gap > 0 ? -dmax.dot(tmax) * k[0] * k[0] * k[0] / gap : 0.0;
+      emin = gap > 0 ? dmin.dot(tmin) * k[1] * k[1] * k[1] / gap : 0.0;
+    } else {
+      emax = k[0] * k[0] * nrm.dot(J[0] * a_max);
+      emin = k[1] * k[1] * nrm.dot(J[1] * a_min);
+    }
+    out.normal.col(i) = nrm.cast<float>();
+    out.t_max.col(i) = tmax.cast<float>();
+    out.t_min.col(i) = tmin.cast<float>();
+    out.k_max[i] = static_cast<float>(k[0]);
+    out.k_min[i] = static_cast<float>(k[1]);
+    out.e_max[i] = static_cast<float>(emax);
+    out.e_min[i] = static_cast<float>(emin);
+    out.residual[i] = static_cast<float>(std::sqrt(res2 / fit[0].count));
+    out.quality[i] = static_cast<std::uint8_t>(EstimateQuality::Ok);
+  }
+  if (progress) progress("curvature", 1.0);
+  return out;
+}
+
+}  // namespace crest

@@ -1,0 +1,119 @@
+// Focal-surface estimator against the exact geometry of analytic surfaces.
+#include <crest/analytic_surface.h>
+#include <crest/focal_curvature.h>
+#include <crest/neighbor_graph.h>
+#include <crest/normals.h>
+
+#include "detail/focal_metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cstdio>
+#include <cstdlib>
+
+namespace {
+
+struct Cloud {
+  crest::SurfaceSamples samples;
+  crest::NeighborGraph graph;
+  Eigen::Matrix3Xf guess;  ///< PCA normals, oriented with the exact normal (test-only shortcut)
+};
+
+Cloud makeCloud(const crest::AnalyticSurface& surface, int count, double noise = 0.0, std::uint64_t seed = 1) {
+  Cloud c;
+  crest::SampleParams sp;
+  sp.count = count;
+  sp.seed = seed;
+  sp.noise = noise;
+  c.samples = crest::sampleSurface(surface, sp);
+  c.graph = crest::buildNeighborGraph(c.samples.points, crest::NeighborhoodParams::knn(20), 1);
+  c.guess = crest::estimatePcaNormals(c.samples.points, c.graph, 3, 1).normals;
+  for (int i = 0; i < c.samples.size(); ++i)
+    if (c.guess.col(i).dot(c.samples.normals.col(i)) < 0) c.guess.col(i) *= -1.0f;
+  return c;
+}
+
+crest::detail::FieldErrors run(const Cloud& c, const crest::FocalParams& params, double margin = 0) {
+  const crest::CurvatureField f = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, params, 1);
+  return crest::detail::compareWithExact(f, c.samples, margin);
+}
+
+void print(const char* name, const crest::detail::FieldErrors& e) {
+  std::printf("  %-28s k %.4f | kmax %.4f kmin %.4f |emax| %.4f |emin| %.4f | signed emax %.4f emin %.4f | "
+              "sin(t) %.4f | inf kmax %.3f kmin %.3f emax %.3f emin %.3f | n=%d invalid=%d\n",
+              name, e.k_l2, e.k_max_l2, e.k_min_l2, e.e_max_l2, e.e_min_l2, e.e_max_signed_l2, e.e_min_signed_l2,
+              e.t_max_sin, e.k_max_inf, e.k_min_inf, e.e_max_inf, e.e_min_inf, e.compared, e.invalid);
+}
+
+}  // namespace
+
+TEST(FocalCurvature, ParamsValidate) {
+  crest::FocalParams p;
+  p.lowpass_modes = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.laplacian.kernel_width = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+}
+
+TEST(FocalCurvature, SphereIsConvexPositive) {
+  const auto sphere = crest::makeSphere(2.0);
+  const Cloud c = makeCloud(*sphere, 5000);
+  const crest::CurvatureField f = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, {}, 1);
+  double s = 0;
+  int n = 0;
+  for (int i = 0; i < f.size(); ++i) {
+    if (!f.valid(i)) continue;
+    ++n;
+    s += std::abs(f.k_max[i] - 0.5) + std::abs(f.k_min[i] - 0.5);
+    ASSERT_GE(f.k_max[i], f.k_min[i]);
+    ASSERT_GT(f.normal.col(i).dot(c.samples.normals.col(i)), 0.99f);
+    ASSERT_NEAR(f.t_max.col(i).cross(f.t_min.col(i)).dot(f.normal.col(i)), 1.0f, 1e-4f);
+  }
+  EXPECT_GT(n, f.size() * 99 / 100);
+  EXPECT_LT(s / (2 * n), 0.02 * 0.5);
+}
+
+TEST(FocalCurvature, DISABLED_NormalStudy) {
+  const auto ell = crest::makeEllipsoid();
+  Cloud ce = makeCloud(*ell, 20000, 0.0);
+  crest::FocalParams p;
+  print("jet2 normals", run(ce, p));
+  for (double w : {0.6, 0.7}) {
+    p.laplacian.kernel_width = w;
+    print("jet2 normals narrower", run(ce, p));
+  }
+  p.laplacian.kernel_width = 0.8;
+  if (std::getenv("CREST_FOCAL_NORMAL_DEGREE")) {
+    p.normal_degree = std::atoi(std::getenv("CREST_FOCAL_NORMAL_DEGREE"));
+    print("jet normals degree", run(ce, p));
+  }
+  p.refine_normals = false;
+  print("pca normals", run(ce, p));
+  ce.guess = ce.samples.normals;
+  print("exact normals", run(ce, p));
+  for (double w : {1.0, 1.4}) {
+    p.laplacian.kernel_width = w;
+    print("exact normals wider", run(ce, p));
+  }
+}
+
+TEST(FocalCurvature, DISABLED_Study) {
+  const auto ell = crest::makeEllipsoid();
+  const auto monge = crest::makeMongeBumps();
+  for (double noise : {0.0, 0.2}) {
+    const Cloud ce = makeCloud(*ell, 20000, noise);
+    const Cloud cm = makeCloud(*monge, 20000, noise);
+    std::printf("noise %.1f\n", noise);
+    for (int mode = 0; mode < 4; ++mode) {
+      crest::FocalParams p;
+      p.derivative = mode & 1 ? crest::FocalParams::Derivative::AreaElement : crest::FocalParams::Derivative::NormalComponent;
+      p.presmooth = mode & 2;
+      const char* names[] = {"normal-comp", "area-elem", "normal-comp+smooth", "area-elem+smooth"};
+      print((std::string("ellipsoid ") + names[mode]).c_str(), run(ce, p));
+      print((std::string("monge ") + names[mode]).c_str(), run(cm, p, 0.1));
+    }
+  }
+}
