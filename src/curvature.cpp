@@ -38,10 +38,12 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
   const int n = static_cast<int>(pts.cols());
   if (in.normals && in.normals->cols() != n)
     throw std::invalid_argument("computeCurvature: input normals do not match the points");
-  if (params.method != CurvatureMethod::Jet)
-    throw std::invalid_argument(std::string("curvature method '") + toString(params.method) + "' not available");
   params.neighborhood.validate();
-  params.jet.validate();
+  switch (params.method) {
+    case CurvatureMethod::Jet: params.jet.validate(); break;
+    case CurvatureMethod::Tensor: params.tensor.validate(); break;
+    case CurvatureMethod::Focal: params.focal.validate(); break;
+  }
 
   CurvatureResult res;
   auto t0 = std::chrono::steady_clock::now();
@@ -85,7 +87,18 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
   res.stage_seconds.emplace_back("normals", secondsSince(t0));
 
   t0 = std::chrono::steady_clock::now();
-  res.field = estimateJetCurvature(pts, res.graph, res.normals.normals, params.jet, params.threads, params.progress);
+  switch (params.method) {
+    case CurvatureMethod::Jet:
+      res.field = estimateJetCurvature(pts, res.graph, res.normals.normals, params.jet, params.threads, params.progress);
+      break;
+    case CurvatureMethod::Tensor:
+      res.field =
+          estimateTensorCurvature(pts, res.graph, res.normals.normals, params.tensor, params.threads, params.progress);
+      break;
+    case CurvatureMethod::Focal:
+      res.field = estimateFocalCurvature(pts, res.graph, res.normals.normals, params.focal, params.threads, params.progress);
+      break;
+  }
   res.stage_seconds.emplace_back("curvature", secondsSince(t0));
   return res;
 }

@@ -146,9 +146,27 @@ TEST(Curvature, PipelineOnSphere) {
   double err = 0.0;
   for (int i = 0; i < 2000; ++i) err += std::pow(r.field.k_max[i] - 1.0, 2) + std::pow(r.field.k_min[i] - 1.0, 2);
   EXPECT_LT(std::sqrt(err / 4000), 0.02);  // smoke test; the accuracy bars are in test_jet_accuracy
-  crest::CurvatureParams p;
-  p.method = crest::CurvatureMethod::Focal;
-  EXPECT_THROW(crest::computeCurvature(in, p), std::invalid_argument);
+  // The other estimators write the same fields (their accuracy bars: test_focal_curvature,
+  // test_tensor_curvature).
+  for (const auto method : {crest::CurvatureMethod::Tensor, crest::CurvatureMethod::Focal}) {
+    crest::CurvatureParams p;
+    p.method = method;
+    const crest::CurvatureResult rm = crest::computeCurvature(in, p);
+    ASSERT_EQ(rm.field.size(), 2000);
+    EXPECT_GT(rm.field.countValid(), 1980) << crest::toString(method);
+    double e2 = 0.0;
+    int m = 0;
+    for (int i = 0; i < 2000; ++i) {
+      if (!rm.field.valid(i)) continue;
+      e2 += std::pow(rm.field.k_max[i] - 1.0, 2) + std::pow(rm.field.k_min[i] - 1.0, 2);
+      ++m;
+    }
+    EXPECT_LT(std::sqrt(e2 / (2 * m)), 0.1) << crest::toString(method);
+  }
+  crest::CurvatureParams bad;
+  bad.method = crest::CurvatureMethod::Focal;
+  bad.focal.lowpass_modes = -1;
+  EXPECT_THROW(crest::computeCurvature(in, bad), std::invalid_argument);
   EXPECT_THROW(crest::computeCurvature(crest::CurvatureInput{}), std::invalid_argument);
 }
 

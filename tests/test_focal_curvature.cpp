@@ -117,3 +117,49 @@ TEST(FocalCurvature, DISABLED_Study) {
     }
   }
 }
+
+// The bar: focal k relative L2 <= 0.03 on the clean ellipsoid at 20,000 points
+// (measured 0.0272 with the default jet normals; 0.0159 with exact normals). e from the normal
+// component of the focal Jacobian: |e_max| 0.143, |e_min| 0.303. The signed comparison checks
+// the sign of e against the exact ellipsoid (a flipped sign would give ~2).
+TEST(FocalCurvature, EllipsoidAccuracy) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud c = makeCloud(*ell, 20000);
+  const auto e = run(c, {});
+  print("ellipsoid 20k", e);
+  EXPECT_EQ(e.invalid, 0);
+  EXPECT_LT(e.k_l2, 0.03);
+  EXPECT_LT(e.k_max_inf, 0.1);
+  EXPECT_LT(e.e_max_l2, 0.17);
+  EXPECT_LT(e.e_min_l2, 0.35);
+  EXPECT_LT(e.e_max_signed_l2, 0.17);
+  EXPECT_LT(e.e_min_signed_l2, 0.37);
+  EXPECT_LT(e.t_max_sin, 0.01);
+}
+
+// The focal area element D_max = -e_max (k_max - k_min) / k_max^3 t_max (DESIGN.md) gives
+// the same e with the same sign (measured signed e_max 0.133, e_min 0.358).
+TEST(FocalCurvature, AreaElementSignOnEllipsoid) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud c = makeCloud(*ell, 20000);
+  crest::FocalParams p;
+  p.derivative = crest::FocalParams::Derivative::AreaElement;
+  const auto e = run(c, p);
+  print("ellipsoid 20k area element", e);
+  EXPECT_LT(e.e_max_signed_l2, 0.16);
+  EXPECT_LT(e.e_min_signed_l2, 0.40);
+}
+
+TEST(FocalCurvature, IndependentOfThreads) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud c = makeCloud(*ell, 3000);
+  const crest::CurvatureField a = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, {}, 1);
+  const crest::CurvatureField b = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, {}, 2);
+  ASSERT_EQ(a.quality, b.quality);
+  for (int i = 0; i < a.size(); ++i) {
+    if (!a.valid(i)) continue;
+    ASSERT_EQ(a.k_max[i], b.k_max[i]);
+    ASSERT_EQ(a.e_max[i], b.e_max[i]);
+    ASSERT_EQ(a.t_max.col(i), b.t_max.col(i));
+  }
+}

@@ -4,10 +4,12 @@
 #pragma once
 
 #include <crest/curvature_field.h>
+#include <crest/focal_curvature.h>
 #include <crest/jet_fit.h>
 #include <crest/neighbor_graph.h>
 #include <crest/normals.h>
 #include <crest/progress.h>
+#include <crest/tensor_curvature.h>
 
 #include <Eigen/Core>
 
@@ -33,6 +35,8 @@ struct CurvatureParams {
   /// jet scale; the jet estimator grows larger neighbourhoods through the graph rings itself.
   NeighborhoodParams neighborhood = NeighborhoodParams::knn(20);
   JetParams jet;         ///< used when method == Jet
+  TensorParams tensor;   ///< used when method == Tensor
+  FocalParams focal;     ///< used when method == Focal
   NormalParams normals;  ///< orientation of the normal guesses (viewpoint taken from the input)
   int threads = 0;       ///< <= 0: OpenMP default; results do not depend on it
   ProgressCallback progress;  ///< stage names "neighbors", "normals", "curvature"
