@@ -95,7 +95,9 @@ int weldVertices(std::vector<float>& xyz, std::vector<float>& normals,
                  std::vector<std::array<int, 3>>& triangles, double tolerance) {
   const std::size_t n = xyz.size() / 3;
   const bool exact = !(tolerance > 0.0) || !std::isfinite(tolerance);
-  const double inv = exact ? 0.0 : 1.0 / tolerance;
+  // Cells of twice the tolerance: a point's neighbours within the tolerance lie in its own
+  // cell or in the one next to it on the nearer side of each axis, 8 cells in all.
+  const double inv = exact ? 0.0 : 0.5 / tolerance;
   const double tol2 = tolerance * tolerance;
   float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
                  std::numeric_limits<float>::max()};
@@ -103,52 +105,64 @@ int weldVertices(std::vector<float>& xyz, std::vector<float>& normals,
     if (!std::isfinite(xyz[3 * i])) continue;
     for (int c = 0; c < 3; ++c) lo[c] = std::min(lo[c], xyz[3 * i + c]);
   }
-  auto cellOf = [&](std::size_t i) {
-    if (exact) return CellKey{floatKey(xyz[3 * i]), floatKey(xyz[3 * i + 1]), floatKey(xyz[3 * i + 2])};
-    return CellKey{static_cast<std::int64_t>(std::floor((xyz[3 * i] - lo[0]) * inv)),
-                   static_cast<std::int64_t>(std::floor((xyz[3 * i + 1] - lo[1]) * inv)),
-                   static_cast<std::int64_t>(std::floor((xyz[3 * i + 2] - lo[2]) * inv))};
-  };
-  // Representatives chained per cell; point i joins the lowest-index representative within
-  // the tolerance (searching the 27 cells around it), so the result is independent of hashing.
-  std::unordered_map<CellKey, int, CellHash> head;
-  head.reserve(n);
-  std::vector<int> next(n, -1), remap(n, -1);
+  // Representatives are pairwise farther apart than the tolerance, so a point equal to an
+  // earlier point has the same (lowest-index) representative: exact repeats, the bulk of a
+  // soup, take one hash lookup. The rest search the grid; the result never depends on hashing.
+  std::unordered_map<CellKey, int, CellHash> same, head;
+  same.reserve(n);
+  if (!exact) head.reserve(n);
+  std::vector<int> next(exact ? 0 : n, -1), remap(n, -1);
   std::vector<int> kept;
   kept.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isfinite(xyz[3 * i])) {  // non-finite points (all-NaN columns) stay as they are
+    const float* p = &xyz[3 * i];
+    if (!std::isfinite(p[0])) {  // non-finite points (all-NaN columns) stay as they are
       remap[i] = static_cast<int>(kept.size());
       kept.push_back(static_cast<int>(i));
       continue;
     }
-    const CellKey c = cellOf(i);
+    const auto ins = same.emplace(CellKey{floatKey(p[0]), floatKey(p[1]), floatKey(p[2])}, static_cast<int>(i));
+    if (!ins.second) {
+      remap[i] = remap[static_cast<std::size_t>(ins.first->second)];
+      continue;
+    }
     int best = -1;
-    const int r = exact ? 0 : 1;
-    for (int dx = -r; dx <= r; ++dx)
-      for (int dy = -r; dy <= r; ++dy)
-        for (int dz = -r; dz <= r; ++dz) {
-          auto it = head.find(CellKey{c.x + dx, c.y + dy, c.z + dz});
-          if (it == head.end()) continue;
-          for (int j = it->second; j >= 0; j = next[j]) {
-            if (best >= 0 && j > best) continue;
-            double d2 = 0;
-            for (int k = 0; k < 3; ++k) {
-              const double d = static_cast<double>(xyz[3 * i + k]) - xyz[3 * j + k];
-              d2 += d * d;
-            }
-            if (exact ? d2 == 0.0 : d2 <= tol2) best = j;
+    CellKey cell{0, 0, 0};
+    if (!exact) {
+      std::int64_t c[3], side[3];
+      for (int k = 0; k < 3; ++k) {
+        const double f = (p[k] - lo[k]) * inv;
+        c[k] = static_cast<std::int64_t>(std::floor(f));
+        side[k] = f - static_cast<double>(c[k]) < 0.5 ? -1 : 1;
+      }
+      cell = CellKey{c[0], c[1], c[2]};
+      for (int corner = 0; corner < 8; ++corner) {
+        const CellKey key{c[0] + ((corner & 1) ? side[0] : 0), c[1] + ((corner & 2) ? side[1] : 0),
+                          c[2] + ((corner & 4) ? side[2] : 0)};
+        const auto it = head.find(key);
+        if (it == head.end()) continue;
+        for (int j = it->second; j >= 0; j = next[static_cast<std::size_t>(j)]) {
+          if (best >= 0 && j > best) continue;
+          double d2 = 0;
+          for (int k = 0; k < 3; ++k) {
+            const double d = static_cast<double>(p[k]) - xyz[3 * static_cast<std::size_t>(j) + static_cast<std::size_t>(k)];
+            d2 += d * d;
           }
+          if (d2 <= tol2) best = j;
         }
+      }
+    }
     if (best >= 0) {
-      remap[i] = remap[best];
+      remap[i] = remap[static_cast<std::size_t>(best)];
       continue;
     }
     remap[i] = static_cast<int>(kept.size());
     kept.push_back(static_cast<int>(i));
-    auto ins = head.emplace(c, -1).first;
-    next[i] = ins->second;
-    ins->second = static_cast<int>(i);
+    if (!exact) {
+      auto h = head.emplace(cell, -1).first;
+      next[i] = h->second;
+      h->second = static_cast<int>(i);
+    }
   }
   const int removed = static_cast<int>(n - kept.size());
   if (removed == 0) return 0;

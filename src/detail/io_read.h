@@ -168,7 +168,7 @@ std::string lowerExtension(const std::string& path);
 /// True when the buffer is a binary STL by size (84 + 50 * triangle count).
 bool looksLikeBinaryStl(const MappedFile& f);
 
-/// Welding of duplicate vertices (first occurrence wins, hash grid with cell = tolerance),
+/// Welding of duplicate vertices (first occurrence wins, hash grid with cells of twice the tolerance, 8 cells searched),
 /// remapping triangles and dropping those that became degenerate. Returns vertices removed.
 /// Non-finite points are never merged. `normals` (3N or empty) follows the kept vertices.
 int weldVertices(std::vector<float>& xyz, std::vector<float>& normals,
