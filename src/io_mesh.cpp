@@ -120,6 +120,11 @@ RawSurface readObj(const MappedFile& f, const ReadOptions& opts) {
     if (tok.empty()) continue;
     const std::string where = "line " + std::to_string(lines.lineNumber()) + ": ";
     const std::string_view kw = tok[0];
+    // Unknown keywords are skipped (OBJ has dozens we do not use), so binary bytes would
+    // otherwise pass silently and end as "contains no points".
+    for (char ch : kw)
+      if (static_cast<unsigned char>(ch) < 32 || static_cast<unsigned char>(ch) >= 127)
+        fail(where + "unexpected bytes " + quote(kw) + " (not a text OBJ file)");
     if (kw == "v" || kw == "vn") {
       if (tok.size() < 4) fail(where + "'" + std::string(kw) + "' needs 3 coordinates, has " + std::to_string(tok.size() - 1));
       float v[3];

@@ -43,7 +43,7 @@ double loadField(const unsigned char* p, const Field& f) {
 
 }  // namespace
 
-RawSurface readPcd(const MappedFile& f, const ReadOptions& opts) {
+RawSurface readPcd(const MappedFile& f, const ReadOptions& opts, std::vector<Column>* columns) {
   auto fail = [&](const std::string& what) -> void { throw InputError(f.path(), what); };
   const char* end = f.data() + f.size();
   LineReader lines(f.data(), end);
@@ -129,12 +129,20 @@ RawSurface readPcd(const MappedFile& f, const ReadOptions& opts) {
     fd.offset = row;
     row += static_cast<std::size_t>(fd.size) * static_cast<std::size_t>(fd.count);
   }
-  if (points < 0) points = width >= 0 ? width * height : -1;
+  if (width > opts.max_points || height > opts.max_points || points > opts.max_points)
+    fail("the header claims " + std::to_string(std::max({points, width, height})) + " points, more than the limit of " +
+         std::to_string(opts.max_points));
+  if (points < 0 && width >= 0) {
+    // Both factors are within the limit but their product may not be (nor fit in 64 bits).
+    if (height > 0 && width > opts.max_points / height)
+      fail("WIDTH x HEIGHT = " + std::to_string(width) + " x " + std::to_string(height) + " is more than the limit of " +
+           std::to_string(opts.max_points) + " points");
+    points = width * height;
+  }
   if (points < 0) fail("the header has neither POINTS nor WIDTH");
   if (width < 0) width = points;
-  if (width > opts.max_points || height > opts.max_points || points > opts.max_points)
-    fail("the header claims " + std::to_string(std::max(points, width)) + " points, more than the limit of " + std::to_string(opts.max_points));
-  if (width * height != points)
+  // Compared by division: width * height can overflow when the limit is raised.
+  if (height == 0 ? points != 0 : (points % height != 0 || points / height != width))
     fail("WIDTH x HEIGHT = " + std::to_string(width) + " x " + std::to_string(height) + " does not match POINTS " + std::to_string(points));
   auto find = [&](const char* name) {
     for (std::size_t k = 0; k < fields.size(); ++k)
@@ -147,6 +155,27 @@ RawSurface readPcd(const MappedFile& f, const ReadOptions& opts) {
   int in[3] = {find("normal_x"), find("normal_y"), find("normal_z")};
   const bool has_normals = in[0] >= 0 && in[1] >= 0 && in[2] >= 0;
 
+  // Fields collected as columns (COUNT 1 only: a multi-valued field has no single column).
+  std::vector<int> collect;
+  if (columns) {
+    columns->clear();
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+      const Field& fd = fields[k];
+      if (fd.count != 1) continue;
+      Column c;
+      c.name = fd.name;
+      if (fd.type == 'F') c.type = fd.size == 8 ? ScalarType::Float64 : ScalarType::Float32;
+      else if (fd.size == 8) c.type = ScalarType::Float64;
+      else {
+        static const ScalarType si[] = {ScalarType::Int8, ScalarType::Int16, ScalarType::Int32};
+        static const ScalarType su[] = {ScalarType::UInt8, ScalarType::UInt16, ScalarType::UInt32};
+        const int b = fd.size == 1 ? 0 : fd.size == 2 ? 1 : 2;
+        c.type = fd.type == 'I' ? si[b] : su[b];
+      }
+      columns->push_back(std::move(c));
+      collect.push_back(static_cast<int>(k));
+    }
+  }
   RawSurface out;
   const std::size_t n = static_cast<std::size_t>(points);
   const char* p = lines.position();
@@ -162,6 +191,7 @@ RawSurface readPcd(const MappedFile& f, const ReadOptions& opts) {
     for (std::size_t k = 1; k < fields.size(); ++k) first[k] = first[k - 1] + static_cast<std::size_t>(fields[k - 1].count);
     out.xyz.resize(3 * n);
     if (has_normals) out.normals.resize(3 * n);
+    std::vector<double> vals;
     for (std::size_t i = 0; i < n; ++i) {
       do {
         if (!lines.next(line)) fail("truncated: POINTS " + std::to_string(n) + " but the data ends after " + std::to_string(i));
@@ -169,10 +199,11 @@ RawSurface readPcd(const MappedFile& f, const ReadOptions& opts) {
       } while (tok.empty());
       const std::string where = "line " + std::to_string(lines.lineNumber()) + ": ";
       if (tok.size() != ntok) fail(where + std::string(tok.size() < ntok ? "too few" : "too many") + " values (" + std::to_string(tok.size()) + ", FIELDS/COUNT declare " + std::to_string(ntok) + ")");
-      for (const auto& t : tok) {
-        double d;
-        if (!parseNumber(t, d)) fail(where + "unparsable number " + quote(t));
-      }
+      vals.resize(tok.size());
+      for (std::size_t t = 0; t < tok.size(); ++t)
+        if (!parseNumber(tok[t], vals[t])) fail(where + "unparsable number " + quote(tok[t]));
+      for (std::size_t c = 0; c < collect.size(); ++c)
+        appendScalar((*columns)[c], vals[first[static_cast<std::size_t>(collect[c])]]);
       for (int c = 0; c < 3; ++c) {
         parseNumber(tok[first[static_cast<std::size_t>(ix[c])]], out.xyz[3 * i + static_cast<std::size_t>(c)]);
         if (has_normals) parseNumber(tok[first[static_cast<std::size_t>(in[c])]], out.normals[3 * i + static_cast<std::size_t>(c)]);
@@ -218,12 +249,15 @@ RawSurface readPcd(const MappedFile& f, const ReadOptions& opts) {
     };
     out.xyz.resize(3 * n);
     if (has_normals) out.normals.resize(3 * n);
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
       for (int c = 0; c < 3; ++c) {
         out.xyz[3 * i + static_cast<std::size_t>(c)] = static_cast<float>(loadField(at(ix[c], i), fields[static_cast<std::size_t>(ix[c])]));
         if (has_normals)
           out.normals[3 * i + static_cast<std::size_t>(c)] = static_cast<float>(loadField(at(in[c], i), fields[static_cast<std::size_t>(in[c])]));
       }
+      for (std::size_t c = 0; c < collect.size(); ++c)
+        appendScalar((*columns)[c], loadField(at(collect[c], i), fields[static_cast<std::size_t>(collect[c])]));
+    }
   }
   if (height > 1) {
     out.width = static_cast<int>(width);

@@ -7,6 +7,7 @@
 #include "detail/io_read.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace crest {
 namespace detail {
@@ -67,7 +68,11 @@ struct Sink {
 
 class PlyParser {
  public:
-  PlyParser(const MappedFile& f, const ReadOptions& opts) : f_(f), opts_(opts) {}
+  PlyParser(const MappedFile& f, const ReadOptions& opts, bool collect = false)
+      : f_(f), opts_(opts), collect_(collect) {}
+
+  /// After parse() with collect: every element with its scalar properties as columns.
+  std::vector<Element>& collected() { return collected_; }
 
   RawSurface parse() {
     parseHeader();
@@ -97,9 +102,23 @@ class PlyParser {
       }
     }
     const bool has_normals = sinks[static_cast<std::size_t>(vertex - elems_.data())].nrm[0] >= 0;
+    if (collect_) {
+      collected_.resize(elems_.size());
+      for (std::size_t k = 0; k < elems_.size(); ++k) {
+        collected_[k].name = elems_[k].name;
+        for (const Prop& pr : elems_[k].props) {
+          if (pr.is_list) continue;  // lists (faces) come back as triangles, not columns
+          Column c;
+          c.name = pr.name;
+          c.type = pr.type;
+          collected_[k].columns.push_back(std::move(c));
+        }
+      }
+    }
     const char* p = data_;
     const char* end = f_.data() + f_.size();
     for (std::size_t k = 0; k < elems_.size(); ++k) {
+      current_ = collect_ ? &collected_[k] : nullptr;
       if (enc_ == Encoding::Ascii) p = parseAscii(elems_[k], sinks[k], p, end, has_normals);
       else p = parseBinary(elems_[k], sinks[k], p, end, has_normals);
     }
@@ -172,6 +191,16 @@ class PlyParser {
       for (int c = 0; c < 3; ++c) out_.normals[3 * i + c] = static_cast<float>(vals[s.nrm[c]]);
   }
 
+  // Appends one row of scalar properties to the collected columns, each in its own type (the
+  // double holds every value of every PLY type exactly).
+  void storeColumns(const Elem& e, const double* vals) {
+    std::size_t c = 0;
+    for (std::size_t k = 0; k < e.props.size(); ++k) {
+      if (e.props[k].is_list) continue;
+      appendScalar(current_->columns[c++], vals[k]);
+    }
+  }
+
   void storeFace(std::int64_t row, const std::vector<std::int64_t>& idx) {
     face_.clear();
     for (std::int64_t v : idx) {
@@ -206,7 +235,7 @@ class PlyParser {
       fail("truncated: the header declares " + std::to_string(e.count) + " '" + e.name + "' items (at least " +
            std::to_string(static_cast<std::uint64_t>(e.count) * min_row) + " bytes) but only " + std::to_string(left) +
            " bytes are left");
-    if (fixed && !s.is_vertex) return p + static_cast<std::uint64_t>(e.count) * min_row;  // skipped element
+    if (fixed && !s.is_vertex && !current_) return p + static_cast<std::uint64_t>(e.count) * min_row;  // skipped element
     prepare(e, s, has_normals);
     std::vector<double> vals(e.props.size(), 0.0);
     std::vector<std::int64_t> idx;
@@ -240,6 +269,7 @@ class PlyParser {
         p += bytes;
       }
       if (s.is_vertex) storeVertex(s, static_cast<std::size_t>(r), vals.data(), has_normals);
+      if (current_) storeColumns(e, vals.data());
     }
     return p;
   }
@@ -301,6 +331,7 @@ class PlyParser {
       if (t != tok.size())
         fail(where + "too many values (" + std::to_string(tok.size()) + ", the header declares " + std::to_string(t) + ")");
       if (s.is_vertex) storeVertex(s, static_cast<std::size_t>(r), vals.data(), has_normals);
+      if (current_) storeColumns(e, vals.data());
     }
     return lines.position();
   }
@@ -313,11 +344,47 @@ class PlyParser {
   std::int64_t nverts_ = 0;
   std::vector<int> face_;
   RawSurface out_;
+  bool collect_ = false;
+  std::vector<Element> collected_;
+  Element* current_ = nullptr;
 };
 
 }  // namespace
 
 RawSurface readPly(const MappedFile& f, const ReadOptions& opts) { return PlyParser(f, opts).parse(); }
+
+RawSurface readPlyElements(const MappedFile& f, const ReadOptions& opts, std::vector<Element>& elements) {
+  PlyParser parser(f, opts, true);
+  RawSurface raw = parser.parse();
+  elements = std::move(parser.collected());
+  return raw;
+}
+
+void appendScalar(Column& c, double v) {
+  const std::size_t n = c.bytes.size();
+  c.bytes.resize(n + scalarSize(c.type));
+  unsigned char* p = c.bytes.data() + n;
+  auto put = [p](auto x) { std::memcpy(p, &x, sizeof x); };
+  // Integers: clamped to the type's range (an ascii "300" in a uchar column), NaN as 0, so the
+  // conversion is always defined.
+  auto clamped = [v](auto lo_hi) {
+    using T = decltype(lo_hi);
+    if (!(v == v)) return T(0);
+    if (v <= static_cast<double>(std::numeric_limits<T>::lowest())) return std::numeric_limits<T>::lowest();
+    if (v >= static_cast<double>(std::numeric_limits<T>::max())) return std::numeric_limits<T>::max();
+    return static_cast<T>(v);
+  };
+  switch (c.type) {
+    case ScalarType::Int8: put(clamped(std::int8_t())); break;
+    case ScalarType::UInt8: put(clamped(std::uint8_t())); break;
+    case ScalarType::Int16: put(clamped(std::int16_t())); break;
+    case ScalarType::UInt16: put(clamped(std::uint16_t())); break;
+    case ScalarType::Int32: put(clamped(std::int32_t())); break;
+    case ScalarType::UInt32: put(clamped(std::uint32_t())); break;
+    case ScalarType::Float32: put(static_cast<float>(v)); break;
+    case ScalarType::Float64: put(v); break;
+  }
+}
 
 // ---- writing ------------------------------------------------------------------------------
 

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <limits>
@@ -328,6 +329,51 @@ SurfaceData readSurface(const std::string& path, const ReadOptions& opts) {
     throw InputError(path, "unknown format" + (ext.empty() ? std::string(" (no extension") : " (extension '" + ext + "'") +
                                ", no known magic bytes; expected .pcd .ply .xyz .pts .csv .txt .off .obj .stl)");
   return finish(std::move(raw), path, opts, format == "pts" ? "xyz" : format);
+}
+
+const Column* PointFields::find(const std::string& name) const {
+  for (const Column& c : columns)
+    if (c.name == name) return &c;
+  return nullptr;
+}
+
+PointFields readPointFields(const std::string& path, const ReadOptions& opts) {
+  const MappedFile f(path);
+  const std::string ext = lowerExtension(path);
+  const std::string format = detectFormat(f, ext);
+  detail::RawSurface raw;
+  std::vector<Column> cols;
+  if (format == "ply") {
+    std::vector<Element> elements;
+    raw = detail::readPlyElements(f, opts, elements);
+    for (Element& e : elements)
+      if (e.name == "vertex") cols = std::move(e.columns);
+  } else if (format == "pcd") {
+    raw = detail::readPcd(f, opts, &cols);
+  } else if (format == "xyz" || format == "pts") {
+    raw = detail::readXyz(f, opts, format == "pts", &cols);
+  } else if (format.empty()) {
+    throw InputError(path, "unknown format" + (ext.empty() ? std::string(" (no extension)") : " (extension '" + ext + "')") +
+                               "; per-point fields are read from .ply .pcd .xyz .pts .csv .txt");
+  } else {
+    throw InputError(path, "a " + format + " file has no per-point fields (use .ply .pcd .xyz .pts .csv .txt)");
+  }
+  ReadOptions no_weld = opts;
+  no_weld.weld = false;  // index-aligned columns: the points must stay as they are
+  const SurfaceData s = finish(std::move(raw), path, no_weld, format);
+  PointFields out;
+  out.xyz = s.points;
+  out.width = s.width;
+  out.height = s.height;
+  const std::size_t n = static_cast<std::size_t>(s.points.cols());
+  for (Column& c : cols) {
+    std::string lower = c.name;
+    for (char& ch : lower) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (lower == "x" || lower == "y" || lower == "z") continue;
+    if (c.size() != n) throw InputError(path, "column '" + c.name + "' has " + std::to_string(c.size()) + " values for " + std::to_string(n) + " points");
+    out.columns.push_back(std::move(c));
+  }
+  return out;
 }
 
 void toPointCloud(const SurfaceData& s, pcl::PointCloud<pcl::PointNormal>& out) {

@@ -45,7 +45,7 @@ bool isComment(std::string_view line) { return line.front() == '#' || line.subst
 
 }  // namespace
 
-RawSurface readXyz(const MappedFile& f, const ReadOptions& opts, bool is_pts) {
+RawSurface readXyz(const MappedFile& f, const ReadOptions& opts, bool is_pts, std::vector<Column>* columns) {
   RawSurface out;
   LineReader lines(f.data(), f.data() + f.size());
   std::string_view line, last_comment;
@@ -54,6 +54,9 @@ RawSurface readXyz(const MappedFile& f, const ReadOptions& opts, bool is_pts) {
   bool first = true, guess_normals = false;
   std::size_t need = 3;
   std::vector<float> cand;  // columns 3..5 when they might be normals (no header)
+  std::vector<std::string> names;  // header names (collecting columns)
+  bool count_checked = false, named = false;
+  if (columns) columns->clear();
   while (lines.next(line)) {
     line = trim(line);
     if (line.empty()) continue;
@@ -64,20 +67,48 @@ RawSurface readXyz(const MappedFile& f, const ReadOptions& opts, bool is_pts) {
     splitTokens(line, kSeps, tok);
     const std::string where = "line " + std::to_string(lines.lineNumber()) + ": ";
     if (first) {
-      first = false;
       std::int64_t count;
-      if (tok.size() == 1 && parseInt(tok[0], count)) continue;  // PTS point count
+      if (!count_checked) {
+        count_checked = true;
+        if (tok.size() == 1 && parseInt(tok[0], count)) continue;  // PTS point count
+      }
+      first = false;
       std::vector<std::string_view> ctok;
       bool header_line = false;
       if (headerColumns(tok, xyz, nrm)) {
         header_line = true;
-      } else if (splitTokens(last_comment, kSeps, ctok), ctok.empty() || !headerColumns(ctok, xyz, nrm)) {
+        names.assign(tok.begin(), tok.end());
+      } else if (splitTokens(last_comment, kSeps, ctok), !ctok.empty() && headerColumns(ctok, xyz, nrm)) {
+        names.assign(ctok.begin(), ctok.end());
+      } else {
         xyz[0] = 0, xyz[1] = 1, xyz[2] = 2;
         nrm[0] = nrm[1] = nrm[2] = -1;
         guess_normals = !is_pts && tok.size() >= 6;
       }
       for (int c = 0; c < 3; ++c) need = std::max<std::size_t>(need, static_cast<std::size_t>(std::max(xyz[c], nrm[c]) + 1));
+      named = !names.empty();
+      if (columns) {
+        if (names.empty()) {
+          names = {"x", "y", "z"};
+          for (std::size_t k = 3; k < tok.size(); ++k) names.push_back("column_" + std::to_string(k));
+        }
+        for (const std::string& nm : names) {
+          Column c;
+          c.name = nm;
+          columns->push_back(std::move(c));
+        }
+      }
       if (header_line) continue;
+    }
+    if (columns) {
+      if (tok.size() != columns->size())
+        throw InputError(f.path(), where + std::to_string(tok.size()) + " columns, the " + (named ? "header names " : "first line has ") +
+                                       std::to_string(columns->size()));
+      for (std::size_t k = 0; k < tok.size(); ++k) {
+        float v;
+        if (!parseNumber(tok[k], v)) throw InputError(f.path(), where + "unparsable number " + quote(tok[k]));
+        appendScalar((*columns)[k], v);
+      }
     }
     if (tok.size() < need) {
       double d;

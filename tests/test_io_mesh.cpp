@@ -200,7 +200,7 @@ TEST(IoMeshBad, ObjBadIndices) {
   expectInputError(writeFile(dir + "/vn.obj", v + "vn 0 0 1\nf 1//1 2//2 3//1\n"), "references normal 2");
   expectInputError(writeFile(dir + "/u.obj", v + "v 1 2 three\n"), "line 4: unparsable number 'three'");
   expectInputError(writeFile(dir + "/c.obj", v + "v 1 2\n"), "'v' needs 3 coordinates, has 2");
-  expectInputError(writeFile(dir + "/g.obj", std::string("\x00\x01\x02\x03", 4)), "no points");
+  expectInputError(writeFile(dir + "/g.obj", std::string("\x00\x01\x02\x03", 4)), "not a text OBJ file");  // garbage is refused, not skipped
 }
 
 TEST(IoMeshBad, NoFinitePoint) {

@@ -10,14 +10,6 @@ using namespace crest_test;
 
 namespace {
 
-Eigen::Matrix3Xf samplePoints() {
-  Eigen::Matrix3Xf p(3, 5);
-  p << 0, 1, 2.5f, -3.25f, 1e-7f,  //
-      0, 0, 1, 7, -1e6f,           //
-      0, 0.1f, 0.2f, 0.3f, 123456.789f;
-  return p;
-}
-
 void expectSame(const Eigen::Matrix3Xf& a, const Eigen::Matrix3Xf& b) {
   ASSERT_EQ(a.cols(), b.cols());
   for (Eigen::Index i = 0; i < a.cols(); ++i)

@@ -4,9 +4,10 @@
 
 #include <crest/io.h>
 
+#include "test_fs_util.h"
+
 #include <gtest/gtest.h>
 
-#include <dirent.h>
 #include <sys/stat.h>
 
 #include <algorithm>
@@ -38,17 +39,13 @@ inline std::string readFile(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
 }
 
-/// Names in a folder (without . and ..), to check that no temporary file was left behind.
-inline std::vector<std::string> listDir(const std::string& dir) {
-  std::vector<std::string> out;
-  if (DIR* d = ::opendir(dir.c_str())) {
-    while (dirent* e = ::readdir(d)) {
-      const std::string n = e->d_name;
-      if (n != "." && n != "..") out.push_back(n);
-    }
-    ::closedir(d);
-  }
-  return out;
+/// Five points with awkward floats (tiny, large, negative) for exact round trips.
+inline Eigen::Matrix3Xf samplePoints() {
+  Eigen::Matrix3Xf p(3, 5);
+  p << 0, 1, 2.5f, -3.25f, 1e-7f,  //
+      0, 0, 1, 7, -1e6f,           //
+      0, 0.1f, 0.2f, 0.3f, 123456.789f;
+  return p;
 }
 
 template <typename T>
@@ -59,12 +56,11 @@ std::string bytesOf(T v, bool big_endian = false) {
   return s;
 }
 
-/// Expects readSurface(path) to throw an InputError naming the file, on one line, whose
-/// problem contains `needle`.
-inline void expectInputError(const std::string& path, const std::string& needle,
-                             const crest::ReadOptions& opts = {}) {
+/// expectInputError for any reader: `read(path)` must throw such an InputError.
+template <typename F>
+void expectInputErrorOf(F&& read, const std::string& path, const std::string& needle) {
   try {
-    crest::readSurface(path, opts);
+    read(path);
     ADD_FAILURE() << path << ": no InputError (expected '" << needle << "')";
   } catch (const crest::InputError& e) {
     const std::string what = e.what();
@@ -73,6 +69,13 @@ inline void expectInputError(const std::string& path, const std::string& needle,
     EXPECT_EQ(what.find('\n'), std::string::npos) << what;
     EXPECT_NE(e.problem().find(needle), std::string::npos) << "message: " << what << "\nexpected to contain: " << needle;
   }
+}
+
+/// Expects readSurface(path) to throw an InputError naming the file, on one line, whose
+/// problem contains `needle`.
+inline void expectInputError(const std::string& path, const std::string& needle,
+                             const crest::ReadOptions& opts = {}) {
+  expectInputErrorOf([&](const std::string& p) { crest::readSurface(p, opts); }, path, needle);
 }
 
 }  // namespace crest_test

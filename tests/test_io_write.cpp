@@ -1,5 +1,5 @@
 // Output safety (temporary file + rename, never over an input, missing folder), polylines in
-// PLY / OBJ / VTK, and the generic file problems every reader shares.
+// PLY / OBJ / VTK, and format detection by content.
 #include "test_io_util.h"
 
 #include "detail/atomic_file.h"
@@ -152,28 +152,7 @@ TEST(IoWrite, PolylinesObjAndVtk) {
   EXPECT_TRUE(s.triangles.empty());
 }
 
-// ---- problems shared by every reader ------------------------------------------------------
-
-TEST(IoReadBad, MissingFile) {
-  const std::string dir = scratchDir();
-  expectInputError(dir + "/none.ply", "no such file");
-}
-
-TEST(IoReadBad, Directory) {
-  const std::string dir = scratchDir();
-  expectInputError(dir, "is a folder");
-}
-
-TEST(IoReadBad, EmptyFile) {
-  const std::string dir = scratchDir();
-  for (const char* ext : {".ply", ".pcd", ".xyz", ".off", ".obj", ".stl"}) expectInputError(writeFile(dir + "/e" + ext, ""), "empty file");
-}
-
-TEST(IoReadBad, UnknownFormat) {
-  const std::string dir = scratchDir();
-  expectInputError(writeFile(dir + "/data.bin", "1 2 3\n"), "unknown format (extension '.bin'");
-  expectInputError(writeFile(dir + "/noext", "1 2 3\n"), "unknown format (no extension");
-}
+// ---- format detection (the problems shared by every reader: test_io_bad_input.cpp) ---------
 
 TEST(IoReadBad, ContentWinsOverExtension) {
   const std::string dir = scratchDir();

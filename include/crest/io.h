@@ -159,6 +159,28 @@ struct Polylines {
 void writePolylines(const std::string& path, const Polylines& lines,
                     PlyEncoding enc = PlyEncoding::BinaryLittleEndian);
 
+/// Reads what writePolylines writes: .ply (element vertex with any scalar properties, element
+/// edge vertex1 vertex2), .obj (v + l; each chain comes back as consecutive edges) and legacy
+/// ASCII .vtk POLYDATA (POINTS, LINES, POINT_DATA SCALARS as vertex columns). An empty file of
+/// lines (0 vertices) is valid. Throws InputError on every problem, edges outside the vertex
+/// list included.
+Polylines readPolylines(const std::string& path, const ReadOptions& opts = {});
+
+/// Every per-point column of a file, as writePointFields writes them: for reading results back.
+struct PointFields {
+  Eigen::Matrix3Xf xyz;          ///< 3 x N; points with a NaN/Inf coordinate are all-NaN columns
+  std::vector<Column> columns;   ///< every other column, file order, each of size N
+  int width = 0, height = 1;     ///< as readSurface
+  /// The column called `name`, or nullptr.
+  const Column* find(const std::string& name) const;
+};
+
+/// .ply: the vertex element's scalar properties in their own types; .pcd: every field with
+/// COUNT 1 (8-byte integers as Float64); text: every column as Float32, named by the header
+/// line ("# x y z k_max" as writePointFields writes it), else column_3, column_4 ... Throws
+/// InputError like readSurface, and for formats without per-point fields (OFF, OBJ, STL).
+PointFields readPointFields(const std::string& path, const ReadOptions& opts = {});
+
 /// Splits an edge list into chains: maximal paths through vertices of degree 2; a closed loop
 /// repeats its first vertex at the end. Deterministic (follows edge order).
 std::vector<std::vector<int>> polylineChains(int num_vertices,

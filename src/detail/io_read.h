@@ -147,8 +147,17 @@ struct RawSurface {
 };
 
 RawSurface readPly(const MappedFile& f, const ReadOptions& opts);
-RawSurface readPcd(const MappedFile& f, const ReadOptions& opts);
-RawSurface readXyz(const MappedFile& f, const ReadOptions& opts, bool is_pts);
+/// readPly that also hands back every element with its scalar properties as columns, each in
+/// its file type, in file order (list properties are not columns).
+RawSurface readPlyElements(const MappedFile& f, const ReadOptions& opts, std::vector<Element>& elements);
+/// `columns` (optional): every field with COUNT 1, in file order (8-byte integers as Float64).
+RawSurface readPcd(const MappedFile& f, const ReadOptions& opts, std::vector<Column>* columns = nullptr);
+/// `columns` (optional): every column as Float32, named by the header line (or the last
+/// comment line before the data) when there is one, else x y z column_3 column_4 ...
+RawSurface readXyz(const MappedFile& f, const ReadOptions& opts, bool is_pts, std::vector<Column>* columns = nullptr);
+
+/// Appends v to c in c.type (integers clamped to the type's range, NaN as 0).
+void appendScalar(Column& c, double v);
 RawSurface readOff(const MappedFile& f, const ReadOptions& opts);
 RawSurface readObj(const MappedFile& f, const ReadOptions& opts);
 RawSurface readStl(const MappedFile& f, const ReadOptions& opts);
