@@ -91,7 +91,7 @@ const Register kInfo(Command{
     "INPUT: PLY, PCD, XYZ/PTS/CSV/TXT, OFF, OBJ or STL. Reads the file with the same reader as\n"
     "every other command, so a file 'crest info' accepts is one they accept.",
     infoOptions(),
-    {"crest info data/depth_scene.pcd", "crest info data/soup.stl --json"},
+    {"crest info data/depth_scene.pcd", "crest info data/ellipsoid_soup.stl --json"},
     1,
     1,
     runInfo});

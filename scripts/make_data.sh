@@ -20,5 +20,5 @@ $crest generate $q --surface depth_scene --image 200x150 --seed 5 --noise 0.5 --
 $crest generate $q --surface ellipsoid --mesh 96 -o data/ellipsoid_soup.stl
 # The README picture.
 mkdir -p out
-$crest extract $q data/part_scan.ply -o out/part_lines.ply --render data/example.png --size 640x480
+$crest extract $q data/part_scan.ply -o out/part_lines.ply --render data/example.png --size 640x480 --line-width 3
 ls -l data
