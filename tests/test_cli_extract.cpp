@@ -285,7 +285,9 @@ TEST(CliExtract, OrganizedDepthImageKeepsItsLayout) {
     const bool finite = s.points.col(i).allFinite();
     nan_in += !finite;
     EXPECT_EQ(o.points.col(i).allFinite(), finite) << "pixel " << i;
-    if (finite) EXPECT_EQ(o.points.col(i), s.points.col(i)) << "pixel " << i << " moved";
+    if (finite) {
+      EXPECT_EQ(o.points.col(i), s.points.col(i)) << "pixel " << i << " moved";
+    }
   }
   // k_max of every pixel straight from the binary PCD: NaN wherever the input pixel was NaN.
   const std::string pcd = slurp(pts);
@@ -317,7 +319,9 @@ TEST(CliExtract, OrganizedDepthImageKeepsItsLayout) {
   for (Eigen::Index i = 0; i < s.points.cols(); ++i) {
     float k;
     std::memcpy(&k, pcd.data() + body + static_cast<std::size_t>(i) * record + offset, sizeof k);
-    if (!s.points.col(i).allFinite()) EXPECT_TRUE(std::isnan(k)) << "NaN pixel " << i << " got k_max " << k;
+    if (!s.points.col(i).allFinite()) {
+      EXPECT_TRUE(std::isnan(k)) << "NaN pixel " << i << " got k_max " << k;
+    }
     estimated += std::isfinite(k);
   }
   EXPECT_GT(estimated, 0.9 * (s.points.cols() - nan_in));
