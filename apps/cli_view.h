@@ -8,6 +8,8 @@
 #include "crest/normals.h"
 #include "crest/render.h"
 
+#include <fstream>
+
 namespace crest {
 namespace cli {
 
@@ -59,31 +61,36 @@ inline Eigen::Matrix3Xf shadingNormals(const SurfaceData& s, int threads) {
   return estimatePcaNormals(s.points, g, 3, threads).normals;
 }
 
-/// The vertex and edge elements of a PLY file, as crest's own outputs write them: every
-/// scalar vertex property by name, and the edges (vertex1, vertex2) if there is an edge element.
-struct PlyExtras {
-  std::vector<std::string> vertex_names;
-  std::vector<std::vector<float>> vertex_values;  ///< one vector per name
-  std::vector<std::array<int, 2>> edges;
-  bool has_edges = false;
-  const std::vector<float>* find(const std::string& name) const {
-    for (std::size_t i = 0; i < vertex_names.size(); ++i)
-      if (vertex_names[i] == name) return &vertex_values[i];
-    return nullptr;
+/// True for a lines file of 'crest extract': .vtk, a PLY with an edge element, an OBJ with `l`.
+inline bool isLinesFile(const std::string& path) {
+  const std::string e = extensionOf(path);
+  if (e == "vtk") return true;
+  if (e != "ply" && e != "obj") return false;
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  if (e == "ply") {  // the header is short: read it up to end_header
+    for (int n = 0; n < 10000 && std::getline(in, line); ++n) {
+      if (line.rfind("element edge", 0) == 0) return true;
+      if (line.rfind("end_header", 0) == 0) return false;
+    }
+    return false;
   }
-};
+  while (std::getline(in, line))
+    if (line.rfind("l ", 0) == 0) return true;
+  return false;
+}
 
-/// Reads the extras of a PLY file that readSurface() already accepted. Throws DataError naming
-/// the file on a malformed or out-of-range edge element.
-PlyExtras readPlyExtras(const std::string& path);
-
-/// Crest-line PLY (vertex x y z [type], edge vertex1 vertex2) as render lines.
-inline RenderLines linesFromPly(const SurfaceData& s, const PlyExtras& x) {
+/// Polylines as render lines; the `type` vertex column (if any) picks red / blue.
+inline RenderLines renderLines(const Polylines& p) {
   RenderLines l;
-  l.vertices = s.points;
-  l.edges = x.edges;
-  if (const auto* t = x.find("type"))
-    for (float v : *t) l.vertex_type.push_back(static_cast<std::uint8_t>(v >= 0 && v < 255 ? v : 255));
+  l.vertices = p.vertices;
+  l.edges = p.edges;
+  for (const Column& c : p.vertex_columns)
+    if (c.name == "type")
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const double v = c.get(i);
+        l.vertex_type.push_back(static_cast<std::uint8_t>(v >= 0 && v < 255 ? v : 255));
+      }
   return l;
 }
 

@@ -251,6 +251,46 @@ TEST(CliExtract, ThresholdModesRegionAndThreadsDeterminism) {
   EXPECT_GE(jsonNumber(jr, "lines"), 1.0);
 }
 
+// `crest render` draws every lines format red (ridges) and colours per-point outputs by a field.
+TEST(CliExtract, RenderDrawsLinesFilesAndColoursPointOutputs) {
+  const std::string ply = tmpPath("render_lines.ply"), obj = tmpPath("render_lines.obj"),
+                    vtk = tmpPath("render_lines.vtk"), pts = tmpPath("render_pts.pcd");
+  ASSERT_EQ(runCrest("extract " + ellipsoid() + " -o " + ply + " -q --points-out " + pts).code, 0);
+  ASSERT_EQ(runCrest("extract " + ellipsoid() + " -o " + obj + " -q").code, 0);
+  ASSERT_EQ(runCrest("extract " + ellipsoid() + " -o " + vtk + " -q").code, 0);
+  for (const std::string& in : {ply, vtk}) {
+    const std::string png = in + ".png";
+    const auto r = runCrest("render " + in + " -o " + png + " --size 200x150 -q");
+    ASSERT_EQ(r.code, 0) << in << ": " << r.err;
+    const crest::Image img = crest::readPng(png);
+    int red = 0;
+    for (int y = 0; y < img.height; ++y)
+      for (int x = 0; x < img.width; ++x) {
+        const auto c = img.pixel(x, y);
+        red += c[0] > 180 && c[1] < 80 && c[2] < 80;
+      }
+    EXPECT_GT(red, 100) << in << ": the rim is a ridge, drawn red";
+  }
+  // OBJ carries no type: drawn, but not as a ridge.
+  EXPECT_EQ(runCrest("render " + obj + " -o " + obj + ".png --size 200x150 -q").code, 0);
+  auto r = runCrest("render " + ellipsoid() + " --lines " + ply + " -o " + tmpPath("render_both.png") + " -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = runCrest("render " + pts + " --color k_max -o " + tmpPath("render_kmax.png") + " --size 200x150 -q");
+  EXPECT_EQ(r.code, 0) << r.err;
+  const crest::Image k = crest::readPng(tmpPath("render_kmax.png"));
+  int coloured = 0;
+  for (int y = 0; y < k.height; ++y)
+    for (int x = 0; x < k.width; ++x) {
+      const auto c = k.pixel(x, y);
+      coloured += !(c[0] == c[1] && c[1] == c[2]);
+    }
+  EXPECT_GT(coloured, 2000) << "k_max > 0 everywhere on the ellipsoid: coloured, not grey";
+  r = runCrest("render " + pts + " --color nosuch -o " + tmpPath("render_no.png") + " -q");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("available: x, y, z, nx"), std::string::npos) << r.err;
+  EXPECT_FALSE(exists(tmpPath("render_no.png")));
+}
+
 // The other estimators either run and write the same fields, or are refused as usage (exit 1).
 TEST(CliExtract, OtherMethodsRunOrAreRefusedClearly) {
   for (const char* m : {"tensor", "focal"}) {
