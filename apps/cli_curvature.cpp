@@ -64,7 +64,7 @@ void describe(const CurvatureParams& p, Json& j) {
 }
 
 CurvatureResult estimateCurvature(const std::string& path, const SurfaceData& s, CurvatureParams p,
-                                  ProgressBar& bar, StageTimes& times) {
+                                  ProgressBar& bar, StageTimes& times, bool quiet) {
   const long long finite = static_cast<long long>(s.points.cols()) - s.non_finite;
   if (p.neighborhood.mode == NeighborhoodParams::Mode::Knn && finite <= p.neighborhood.k && !s.organized())
     throw DataError(path + ": only " + std::to_string(finite) + " finite points, but k = " +
@@ -92,6 +92,17 @@ CurvatureResult estimateCurvature(const std::string& path, const SurfaceData& s,
   }
   bar.finish();
   for (const auto& st : r.stage_seconds) times.add(st.first, st.second);
+  // Too small a neighbourhood fails most fits silently (NaN rows): say so, with the main reason.
+  const int valid = r.field.countValid();
+  if (!quiet && valid < finite / 2) {
+    int count[256] = {};
+    for (std::uint8_t q : r.field.quality)
+      if (q != 0 && q != static_cast<std::uint8_t>(EstimateQuality::NonFinitePoint)) ++count[q];
+    const int worst = static_cast<int>(std::max_element(count, count + 256) - count);
+    std::fprintf(stderr, "crest: warning: %s: only %d of %lld finite points estimated (mostly: %s); try a larger %s\n",
+                 path.c_str(), valid, finite, toString(static_cast<EstimateQuality>(worst)),
+                 p.neighborhood.mode == NeighborhoodParams::Mode::Knn ? "-k" : "--radius");
+  }
   return r;
 }
 
@@ -151,7 +162,7 @@ int runCurvature(const Args& args) {
     std::fprintf(stderr, "crest curvature: %s: %ld points%s; %s\n", path.c_str(), static_cast<long>(s.points.cols()),
                  s.organized() ? (" (organized " + std::to_string(s.width) + " x " + std::to_string(s.height) + ")").c_str() : "",
                  describe(params).c_str());
-  const CurvatureResult r = estimateCurvature(path, s, params, bar, times);
+  const CurvatureResult r = estimateCurvature(path, s, params, bar, times, args.quiet());
   times.time("write", [&] { writeCurvatureFile(out, s, r.field, enc); });
   if (!args.quiet())
     std::fprintf(stderr, "crest curvature: %d of %ld points estimated -> %s\n", r.field.countValid(),

@@ -24,9 +24,10 @@ void describe(const CurvatureParams& p, Json& j);
 
 /// Runs computeCurvature on what was read from `path`. Inputs it cannot work on (fewer finite
 /// points than the neighbourhood needs; a library refusal of the data) become DataError naming
-/// the file. Stage times are added to `times`.
+/// the file. Stage times are added to `times`. Unless `quiet`, warns on stderr when fewer than
+/// half of the finite points could be estimated (usually a neighbourhood too small for the fit).
 CurvatureResult estimateCurvature(const std::string& path, const SurfaceData& s, CurvatureParams p,
-                                  ProgressBar& bar, StageTimes& times);
+                                  ProgressBar& bar, StageTimes& times, bool quiet);
 
 /// The per-point columns after x y z, in this order: nx ny nz k_max k_min tmax_x tmax_y tmax_z
 /// tmin_x tmin_y tmin_z e_max e_min (float), quality (uchar, 0 = ok), residual (float).

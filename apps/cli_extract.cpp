@@ -204,7 +204,7 @@ int runExtract(const Args& args) {
                  s.organized() ? (" (organized " + std::to_string(s.width) + " x " + std::to_string(s.height) + ")").c_str() : "",
                  describe(cparams).c_str(), toString(lparams.threshold_mode));
 
-  const CurvatureResult r = estimateCurvature(path, s, cparams, bar, times);
+  const CurvatureResult r = estimateCurvature(path, s, cparams, bar, times, args.quiet());
   CrestLines cl;
   try {
     cl = extractCrestLines(s.points, r.graph, r.field, lparams, bar.callback());

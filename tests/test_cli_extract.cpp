@@ -251,6 +251,20 @@ TEST(CliExtract, ThresholdModesRegionAndThreadsDeterminism) {
   EXPECT_GE(jsonNumber(jr, "lines"), 1.0);
 }
 
+// A neighbourhood too small for the fit leaves most points NaN: exit 0, but a warning says why.
+TEST(CliExtract, WarnsWhenMostPointsCannotBeEstimated) {
+  const std::string out = tmpPath("extract_small_k.ply");
+  auto r = runCrest("extract " + ellipsoid() + " -o " + out + " -k 6");
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("crest: warning: " + ellipsoid() + ": only "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("too few neighbours); try a larger -k"), std::string::npos) << r.err;
+  r = runCrest("extract " + ellipsoid() + " -o " + out + " -k 6 -q");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_TRUE(r.err.empty()) << "--quiet: " << r.err;
+  r = runCrest("extract " + ellipsoid() + " -o " + out);
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << "defaults estimate every point: " << r.err;
+}
+
 // `crest render` draws every lines format red (ridges) and colours per-point outputs by a field.
 TEST(CliExtract, RenderDrawsLinesFilesAndColoursPointOutputs) {
   const std::string ply = tmpPath("render_lines.ply"), obj = tmpPath("render_lines.obj"),
