@@ -33,6 +33,7 @@ void CrestLineParams::validate() const {
   req(umbilic_ratio >= 0.0f && umbilic_ratio < 1.0f, "umbilic_ratio", "in [0, 1)");
   req(smooth_e_passes >= 0 && smooth_e_passes <= 100, "smooth_e_passes", "in [0, 100]");
   req(merge_fraction >= 0.0f && merge_fraction <= 2.0f, "merge_fraction", "in [0, 2]");
+  req(suppress_radius >= 0.0f && suppress_radius <= 20.0f, "suppress_radius", "in [0, 20]");
   req(link_k >= 1, "link_k", ">= 1");
   req(link_radius > 0.0f, "link_radius", "> 0");
   req(direction_weight >= 0.0f, "direction_weight", ">= 0");
@@ -292,6 +293,7 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"umbilic_ratio", params.umbilic_ratio},
                     {"smooth_e_passes", params.smooth_e_passes},
                     {"merge_fraction", params.merge_fraction},
+                    {"suppress_radius", params.suppress_radius},
                     {"link_k", params.link_k},
                     {"link_radius", params.link_radius},
                     {"direction_weight", params.direction_weight},

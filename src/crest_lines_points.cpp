@@ -71,6 +71,76 @@ void smoothExtremalities(const NeighborGraph& graph, CurvatureField& f, int pass
   }
 }
 
+// Crest points of one type lying side by side across the crest (parallel directions, offset
+// mostly along the extremal direction) within suppress_radius x spacing are rival maxima of
+// one feature: noise in e, or the two flanks of a sharp edge, where a fitted k has a flat or
+// doubled top. Only the one with the largest |k| survives. The rule compares (|k|, index), so
+// the survivors do not depend on the visiting order or the thread count.
+CrestPoints suppressNonMaxima(const CrestPoints& cp, const CrestLineParams& params, int threads) {
+  const int m = cp.size();
+  if (!(params.suppress_radius > 0.0f) || m == 0) return cp;
+  std::vector<float> sp(cp.spacing.data(), cp.spacing.data() + m);
+  std::nth_element(sp.begin(), sp.begin() + m / 2, sp.end());
+  const float cell = std::max(1e-30f, params.suppress_radius * sp[m / 2]);
+  detail::SpatialHash hash(cell);
+  for (int i = 0; i < m; ++i) hash.insert(cp.position.col(i), i);
+  std::vector<char> keep(m, 1);
+#pragma omp parallel for schedule(dynamic, 256) num_threads(threads)
+  for (int i = 0; i < m; ++i) {
+    const float r = params.suppress_radius * cp.spacing[i];
+    const float ki = std::abs(cp.k[i]);
+    const Eigen::Vector3f di = cp.direction.col(i);
+    bool beaten = false;
+    hash.forEachNear(cp.position.col(i), r, [&](int j) {
+      if (beaten || j == i || cp.type[j] != cp.type[i]) return;
+      const float kj = std::abs(cp.k[j]);
+      if (kj < ki || (kj == ki && j > i)) return;
+      const Eigen::Vector3f d = cp.position.col(j) - cp.position.col(i);
+      const float l2 = d.squaredNorm();
+      if (l2 > r * r) return;
+      if (std::abs(di.dot(cp.direction.col(j))) < 0.8f) return;  // crossing crests: not rivals
+      const float along = di.dot(d);
+      if (along * along > 0.5f * l2) return;  // mostly along the crest: a neighbour on the line
+      beaten = true;
+    });
+    keep[i] = !beaten;
+  }
+  std::vector<int> ids;
+  for (int i = 0; i < m; ++i)
+    if (keep[i]) ids.push_back(i);
+  const int nk = static_cast<int>(ids.size());
+  CrestPoints out;
+  out.crossings = cp.crossings;
+  out.position.resize(3, nk);
+  out.direction.resize(3, nk);
+  out.normal.resize(3, nk);
+  out.type.resize(nk);
+  out.k.resize(nk);
+  out.k_other.resize(nk);
+  out.e.resize(nk);
+  out.e_other.resize(nk);
+  out.sharpness.resize(nk);
+  out.spacing.resize(nk);
+  out.saliency.resize(nk);
+  out.edge.resize(nk);
+  for (int a = 0; a < nk; ++a) {
+    const int i = ids[a];
+    out.position.col(a) = cp.position.col(i);
+    out.direction.col(a) = cp.direction.col(i);
+    out.normal.col(a) = cp.normal.col(i);
+    out.type[a] = cp.type[i];
+    out.k[a] = cp.k[i];
+    out.k_other[a] = cp.k_other[i];
+    out.e[a] = cp.e[i];
+    out.e_other[a] = cp.e_other[i];
+    out.sharpness[a] = cp.sharpness[i];
+    out.spacing[a] = cp.spacing[i];
+    out.saliency[a] = cp.saliency[i];
+    out.edge[a] = cp.edge[i];
+  }
+  return out;
+}
+
 }  // namespace
 
 Eigen::VectorXf localSpacing(const NeighborGraph& graph) {
@@ -179,7 +249,7 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
     raw.edge[i] = {p, q};
   }
   raw.crossings = m;
-  if (!(params.merge_fraction > 0.0f) || m == 0) return raw;
+  if (!(params.merge_fraction > 0.0f) || m == 0) return suppressNonMaxima(raw, params, threads);
 
   // ---- greedy merging in crossing order: a crossing joins the nearest earlier seed of its
   // type within merge_fraction x spacing whose crest direction agrees; fields are averaged.
@@ -256,7 +326,7 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
     out.type[c] = raw.type[seed_of[c]];
     out.edge[c] = raw.edge[seed_of[c]];
   }
-  return out;
+  return suppressNonMaxima(out, params, threads);
 }
 
 }  // namespace crest

@@ -53,6 +53,8 @@ struct CrestLineParams {
   int smooth_e_passes = 2;      ///< passes of direction-aligned neighbour averaging of e before the
                                 ///< zero crossings (Hildebrandt et al. 2005; 0 = off)
   float merge_fraction = 0.5f;  ///< merge crossings of one type closer than this x spacing (0 = off)
+  float suppress_radius = 3.0f; ///< of parallel crest points of one type side by side across the
+                                ///< crest within this x spacing, only the largest |k| is kept (0 = off)
   // ---- linking (minimum spanning graph per type)
   int link_k = 10;                   ///< candidate partners per crest point (kNN among crest points)
   float link_radius = 3.0f;          ///< longest candidate link, x spacing
