@@ -1,0 +1,60 @@
+// Benchmark: every stage of `crest extract` on a large sampled cloud, as wall seconds and as
+// ratios to one bare kNN pass (buildNeighborGraph alone, the cheapest thing every stage needs).
+// Stages: kNN, normals, jets (computeCurvature's own timings), then the crest-line stages
+// (symmetrize, saliency, crest points, linking, filtering) of extractCrestLines' report.
+// Usage: bench_crest_lines [points=1000000] [surface=ellipsoid] [threads=0]
+#include <crest/analytic_surface.h>
+#include <crest/crest_lines.h>
+#include <crest/curvature.h>
+#include <crest/neighbor_graph.h>
+
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <utility>
+#include <vector>
+
+int main(int argc, char** argv) {
+  const int n = argc > 1 ? std::atoi(argv[1]) : 1000000;
+  const std::string surface = argc > 2 ? argv[2] : "ellipsoid";
+  const int threads = argc > 3 ? std::atoi(argv[3]) : 0;
+  using Clock = std::chrono::steady_clock;
+  auto since = [](Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+
+  crest::SampleParams sp;
+  sp.count = n;
+  const crest::SurfaceSamples ss = crest::sampleSurface(*crest::makeSurface(surface), sp);
+  std::printf("%s, %d points, %d threads\n", surface.c_str(), n, threads > 0 ? threads : omp_get_max_threads());
+
+  crest::CurvatureParams cp;
+  cp.threads = threads;
+  auto t0 = Clock::now();
+  const crest::NeighborGraph bare = crest::buildNeighborGraph(ss.points, cp.neighborhood, threads);
+  const double knn = since(t0);
+
+  crest::CurvatureInput in;
+  in.points = &ss.points;
+  t0 = Clock::now();
+  const crest::CurvatureResult cr = crest::computeCurvature(in, cp);
+  const double curvature_total = since(t0);
+
+  crest::CrestLineParams lp;
+  lp.threads = threads;
+  t0 = Clock::now();
+  const crest::CrestLines cl = crest::extractCrestLines(ss.points, cr.graph, cr.field, lp);
+  const double lines_total = since(t0);
+
+  std::vector<std::pair<std::string, double>> stages = {{"kNN (bare pass)", knn}};
+  for (const auto& s : cr.stage_seconds) stages.push_back({"curvature: " + s.first, s.second});
+  for (const auto& s : cl.report.stage_seconds) stages.push_back({"crest lines: " + s.first, s.second});
+  std::printf("%-28s %10s %10s\n", "stage", "seconds", "x kNN");
+  for (const auto& [name, sec] : stages) std::printf("%-28s %10.3f %10.2f\n", name.c_str(), sec, sec / knn);
+  std::printf("%-28s %10.3f %10.2f\n", "total curvature", curvature_total, curvature_total / knn);
+  std::printf("%-28s %10.3f %10.2f\n", "total crest lines", lines_total, lines_total / knn);
+  std::printf("result: %d crest points, %d -> %d lines, length %.3f -> %.3f\n", cl.report.crest_points,
+              cl.report.lines_before, cl.report.lines_after, cl.report.length_before, cl.report.length_after);
+  return 0;
+}
