@@ -40,6 +40,7 @@ void CrestLineParams::validate() const {
   req(max_link_angle_deg > 0.0f && max_link_angle_deg <= 90.0f, "max_link_angle_deg", "in (0, 90]");
   req(min_cycle_length >= 0.0f, "min_cycle_length", ">= 0");
   req(prune_length >= 0.0f, "prune_length", ">= 0");
+  req(smooth_line_passes >= 0 && smooth_line_passes <= 100, "smooth_line_passes", "in [0, 100]");
   req(max_gap >= 0.0f, "max_gap", ">= 0");
   req(gap_alpha_deg > 0.0f && gap_alpha_deg <= 60.0f, "gap_alpha_deg", "in (0, 60]");
   req(gap_beta_deg > 0.0f && gap_beta_deg <= 60.0f, "gap_beta_deg", "in (0, 60]");
@@ -123,6 +124,28 @@ std::vector<std::pair<std::vector<int>, bool>> keptPieces(const CrestPolyline& p
   return out;
 }
 
+// Crest points side by side across a crest (the survivors of suppression, from noisy or
+// flat-topped e) make a linked polyline zigzag, which inflates its length and strengths.
+// Jacobi passes of x_i <- (x_{i-1} + 2 x_i + x_{i+1}) / 4 on interior vertices (every vertex of
+// a closed loop) damp the zigzag; end points and junctions stay. On a circle of radius R with
+// vertex spacing h a pass moves a vertex inwards by about h^2 / (4 R): negligible.
+void smoothPolylines(Eigen::Matrix3Xf& x, const std::vector<CrestPolyline>& lines, int passes) {
+  for (const CrestPolyline& pl : lines) {
+    const std::vector<int>& p = pl.points;
+    const int n = pl.closed ? static_cast<int>(p.size()) - 1 : static_cast<int>(p.size());
+    if (n < 3) continue;
+    std::vector<Eigen::Vector3f> cur(n), next(n);
+    for (int i = 0; i < n; ++i) cur[i] = x.col(p[i]);
+    for (int pass = 0; pass < passes; ++pass) {
+      next = cur;
+      for (int i = pl.closed ? 0 : 1; i < (pl.closed ? n : n - 1); ++i)
+        next[i] = 0.25f * (cur[(i + n - 1) % n] + 2.0f * cur[i] + cur[(i + 1) % n]);
+      cur.swap(next);
+    }
+    for (int i = 0; i < n; ++i) x.col(p[i]) = cur[i];
+  }
+}
+
 double quantile(std::vector<float> v, double q) {
   if (v.empty()) return std::numeric_limits<double>::infinity();
   const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(std::floor(q * (v.size() - 1))));
@@ -160,7 +183,7 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
   report(0.25);
 
   t0 = Clock::now();
-  const CrestPoints cp = findCrestPoints(points, sym, field, params, &saliency);
+  CrestPoints cp = findCrestPoints(points, sym, field, params, &saliency);
   rep.crossings = cp.crossings;
   rep.crest_points = cp.size();
   rep.ridge_points = static_cast<int>(std::count(cp.type.begin(), cp.type.end(), CrestType::Ridge));
@@ -170,6 +193,7 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
 
   t0 = Clock::now();
   const std::vector<CrestPolyline> polylines = linkCrestPoints(cp, params);
+  smoothPolylines(cp.position, polylines, params.smooth_line_passes);
   rep.stage_seconds.push_back({"linking", since(t0)});
   report(0.75);
 
@@ -300,6 +324,7 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"max_link_angle_deg", params.max_link_angle_deg},
                     {"min_cycle_length", params.min_cycle_length},
                     {"prune_length", params.prune_length},
+                    {"smooth_line_passes", params.smooth_line_passes},
                     {"max_gap", params.max_gap},
                     {"gap_alpha_deg", params.gap_alpha_deg},
                     {"gap_beta_deg", params.gap_beta_deg},

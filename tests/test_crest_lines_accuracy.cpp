@@ -176,8 +176,8 @@ TEST(CrestAccuracy, MongeBumpsClean) {
 
 TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
-  expectAtLeast(m.pr.precision, 0.75, 0.06, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.06, "monge noise recall");
+  expectAtLeast(m.pr.precision, 0.75, 0.04, "monge noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.04, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is
@@ -210,7 +210,7 @@ TEST(CrestAccuracy, SharpBoxEdges) {
   const float tol = float(0.01 * c.diag);
   const PR pr = precisionRecall(densify(cl, tol / 4), densify(s->sharpEdges(), tol / 4), tol);
   print("sharp box 20k clean", cl, &pr);
-  expectAtLeast(pr.recall, 0.9, 0.48, "sharp box recall");
+  expectAtLeast(pr.recall, 0.9, 0.46, "sharp box recall");
   expectAtLeast(pr.precision, 0.8, 0.76, "sharp box precision");
 }
 

@@ -62,6 +62,8 @@ struct CrestLineParams {
   float max_link_angle_deg = 60.0f;  ///< links deviating more from the crest direction are dropped
   float min_cycle_length = 12.0f;    ///< a link closing a cycle is kept if the cycle is this long, x spacing
   float prune_length = 6.0f;         ///< branches shorter than this are pruned, x spacing
+  int smooth_line_passes = 3;        ///< passes of (1 2 1)/4 smoothing of interior line vertices
+                                     ///< (damps the zigzag between side-by-side crest points; 0 = off)
   // ---- gap jumping between line end points (Pauly et al. angle tests)
   float max_gap = 8.0f;                ///< longest jump, x spacing (0 = no gap jumping)
   float gap_alpha_deg = 60.0f;         ///< angle(end direction of a, jump) < alpha  (< 60 deg)
