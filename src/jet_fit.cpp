@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -75,10 +76,10 @@ JetFit toJetFit(const JetCore& jc) {
 int loadSamples(JetWorkspace& ws, const Eigen::Vector3d& p, const Eigen::Vector3f* normal_p, int count,
                 const float* xyz, const float* normals, bool filter) {
   ws.d.resize(3, std::max<Eigen::Index>(ws.d.cols(), count + 1));
-  ws.w.resize(std::max<Eigen::Index>(ws.w.size(), count + 1));
+  ws.mask.resize(std::max<Eigen::Index>(ws.mask.size(), count + 1));
   int n = 0;
   ws.d.col(n).setZero();
-  ws.w[n++] = 1.0;
+  ws.mask[n++] = 1.0;
   for (int j = 0; j < count; ++j) {
     const Eigen::Vector3d q(xyz[3 * j], xyz[3 * j + 1], xyz[3 * j + 2]);
     const Eigen::Vector3d d = q - p;
@@ -89,7 +90,7 @@ int loadSamples(JetWorkspace& ws, const Eigen::Vector3d& p, const Eigen::Vector3
       if (nq.allFinite() && nq.dot(*normal_p) < 0.0f) w = 0.0;
     }
     ws.d.col(n) = d;
-    ws.w[n++] = w;
+    ws.mask[n++] = w;
   }
   return n;
 }
@@ -126,78 +127,290 @@ JetFit fitJet(const Eigen::Vector3f& p, const Eigen::Ref<const Eigen::Matrix3Xf>
   return out;
 }
 
+namespace {
+
+// The K nearest samples of point i among its graph rings (BFS up to max_rings), sorted by
+// distance; the graph's own list when it is long enough.
+class RingGatherer {
+ public:
+  explicit RingGatherer(int n) : stamp_(n, 0) {}
+  const std::vector<int>& gather(const Eigen::Matrix3Xf& pts, const NeighborGraph& g, int i, int K, int max_rings = 6) {
+    out_.clear();
+    if (K <= g.degree(i)) {
+      out_.assign(g.begin(i), g.begin(i) + K);
+      return out_;
+    }
+    if (++gen_ == 0) {
+      std::fill(stamp_.begin(), stamp_.end(), 0);
+      gen_ = 1;
+    }
+    cand_.clear();
+    stamp_[i] = gen_;
+    frontier_.assign(1, i);
+    const Eigen::Vector3f p = pts.col(i);
+    // Enough candidates that the K nearest among them are the K nearest overall (rings are
+    // hop-based, so the last ring overshoots in some directions).
+    const std::size_t want = std::size_t(K) * 2;
+    for (int ring = 0; ring < max_rings && !frontier_.empty() && cand_.size() < want; ++ring) {
+      next_.clear();
+      for (int v : frontier_)
+        for (const int* j = g.begin(v); j != g.end(v); ++j)
+          if (stamp_[*j] != gen_) {
+            stamp_[*j] = gen_;
+            next_.push_back(*j);
+            cand_.emplace_back((pts.col(*j) - p).squaredNorm(), *j);
+          }
+      frontier_.swap(next_);
+    }
+    const std::size_t k = std::min<std::size_t>(K, cand_.size());
+    std::partial_sort(cand_.begin(), cand_.begin() + k, cand_.end());
+    for (std::size_t t = 0; t < k; ++t) out_.push_back(cand_[t].second);
+    return out_;
+  }
+
+ private:
+  std::vector<unsigned> stamp_;
+  unsigned gen_ = 0;
+  std::vector<int> frontier_, next_, out_;
+  std::vector<std::pair<float, int>> cand_;
+};
+
+struct PointFitter {
+  const Eigen::Matrix3Xf& pts;
+  const Eigen::Matrix3Xf& normals;
+  const NeighborGraph& graph;
+  JetWorkspace ws;
+  RingGatherer gather;
+  std::vector<float> xyz, nrm;
+  std::vector<JetCore> ladder;
+  Eigen::Vector3d p, n0;
+  int samples = 0;
+  PointFitter(const Eigen::Matrix3Xf& pp, const Eigen::Matrix3Xf& n, const NeighborGraph& g)
+      : pts(pp), normals(n), graph(g), gather(static_cast<int>(pp.cols())) {}
+
+  // Loads p and its K nearest (graph neighbours if K <= 0) into the workspace, nearest first.
+  // Returns Ok or why the point cannot be fitted.
+  EstimateQuality load(int i, int K, const JetParams& prm) {
+    if (!pts.col(i).allFinite()) return EstimateQuality::NonFinitePoint;
+    const std::vector<int>& nb = gather.gather(pts, graph, i, K > 0 ? K : graph.degree(i));
+    const int deg = static_cast<int>(nb.size());
+    xyz.resize(3 * deg);
+    nrm.resize(3 * deg);
+    for (int k = 0; k < deg; ++k)
+      for (int a = 0; a < 3; ++a) {
+        xyz[3 * k + a] = pts(a, nb[k]);
+        nrm[3 * k + a] = normals(a, nb[k]);
+      }
+    const Eigen::Vector3f np = normals.col(i);
+    p = pts.col(i).cast<double>();
+    samples = loadSamples(ws, p, &np, deg, xyz.data(), nrm.data(), prm.adjacent_normal_filter && np.allFinite());
+    n0 = np.cast<double>();
+    if (!n0.allFinite() || n0.norm() < 1e-12) {
+      if (samples < 3) return EstimateQuality::TooFewNeighbors;
+      n0 = pcaNormal(ws.d, samples);
+    }
+    n0.normalize();
+    return EstimateQuality::Ok;
+  }
+
+  JetCore fitPrefix(int count, const JetParams& prm, bool want_cov, int degree = 0) {
+    return detail::fitJetCore(ws, std::min(count, samples), p, n0, prm, want_cov, degree);
+  }
+};
+
+// Per-point scale selection (JetParams::adaptive_scale): nested fits over a geometric ladder
+// of neighbourhood sizes, for each candidate degree; k from the ICI choice on (k_max, k_min),
+// e from a separate ICI choice (extremalities need larger neighbourhoods than curvatures:
+// their noise falls like r^-3 K^-1/2, not r^-2 K^-1/2). Between degrees the choice with the
+// smaller standard deviation wins.
+struct AdaptiveChoice {
+  JetCore k_fit, e_fit;
+  bool ok = false;
+  EstimateQuality quality = EstimateQuality::FitFailed;
+};
+
+AdaptiveChoice fitAdaptive(PointFitter& f, const JetParams& prm) {
+  AdaptiveChoice best;
+  double best_sk = INFINITY, best_se = INFINITY;
+  const int avail = f.samples - 1;
+  const int dmax = prm.degree, dmin = prm.degree >= 3 ? 3 : 2;
+  for (int degree = dmax; degree >= dmin; --degree) {
+    // Degree 4 needs a clear surplus over its 15 unknowns (fitJetCore falls back otherwise).
+    const int kmin = degree == 4 ? std::max(prm.min_neighbors, 29) : prm.min_neighbors;
+    detail::IciState k1, k2, e1, e2;
+    JetCore ref;  // the smallest scale: orients t across the ladder
+    std::vector<JetCore>& lad = f.ladder;
+    lad.clear();
+    Eigen::Vector3d t_ref = Eigen::Vector3d::Zero();
+    int j = 0;
+    for (double Kd = kmin;; Kd *= std::sqrt(2.0), ++j) {
+      const int K = std::min(static_cast<int>(std::lround(Kd)), prm.max_neighbors);
+      if (K > avail && j > 0) break;
+      JetCore jc = f.fitPrefix(K + 1, prm, true, degree);
+      if (jc.quality != EstimateQuality::Ok || jc.degree != degree) {
+        if (j == 0) best.quality = jc.quality;
+        break;
+      }
+      JetFit out;
+      detail::principalFromMonge(jc.monge, out);
+      Eigen::Vector3d tmax = out.t_max.cast<double>(), tmin = out.t_min.cast<double>();
+      if (j == 0) t_ref = tmax;
+      if (tmax.dot(t_ref) < 0) {
+        tmax = -tmax;
+        tmin = -tmin;
+      }
+      k1.add(j, out.k_max, detail::sigmaCurvature(jc, tmax), prm.ici_gamma);
+      k2.add(j, out.k_min, detail::sigmaCurvature(jc, tmin), prm.ici_gamma);
+      if (degree >= 3) {
+        e1.add(j, detail::extremalityAlong(jc, tmax), detail::sigmaExtremality(jc, tmax), prm.ici_gamma);
+        e2.add(j, detail::extremalityAlong(jc, tmin), detail::sigmaExtremality(jc, tmin), prm.ici_gamma);
+      }
+      lad.push_back(std::move(jc));
+      const bool e_done = degree < 3 || (e1.broken && e2.broken);
+      if ((k1.broken || k2.broken) && e_done) break;
+      if (K >= prm.max_neighbors || K >= avail) break;
+    }
+    if (lad.empty()) continue;
+    const int jk = std::max(0, std::min(k1.chosen, k2.chosen));
+    const JetCore& kf = lad[jk];
+    JetFit out;
+    detail::principalFromMonge(kf.monge, out);
+    const double sk = std::max(detail::sigmaCurvature(kf, out.t_max.cast<double>()),
+                               detail::sigmaCurvature(kf, out.t_min.cast<double>()));
+    if (sk < best_sk) {
+      best_sk = sk;
+      best.k_fit = kf;
+      best.ok = true;
+    }
+    if (degree >= 3) {
+      const int je = std::max(0, std::min(e1.chosen, e2.chosen));
+      const JetCore& ef = lad[je];
+      JetFit eo;
+      detail::principalFromMonge(ef.monge, eo);
+      const double se = std::max(detail::sigmaExtremality(ef, eo.t_max.cast<double>()),
+                                 detail::sigmaExtremality(ef, eo.t_min.cast<double>()));
+      if (se < best_se) {
+        best_se = se;
+        best.e_fit = ef;
+      }
+    }
+  }
+  if (best.ok) best.quality = EstimateQuality::Ok;
+  return best;
+}
+
+void storeFit(CurvatureField& field, int i, const JetCore& jc) {
+  if (jc.quality != EstimateQuality::Ok) {
+    field.invalidate(i, jc.quality);
+    return;
+  }
+  const JetFit f = toJetFit(jc);
+  field.normal.col(i) = f.normal;
+  field.t_max.col(i) = f.t_max;
+  field.t_min.col(i) = f.t_min;
+  field.k_max[i] = f.k_max;
+  field.k_min[i] = f.k_min;
+  field.e_max[i] = f.e_max;
+  field.e_min[i] = f.e_min;
+  field.residual[i] = f.residual;
+  field.quality[i] = static_cast<std::uint8_t>(EstimateQuality::Ok);
+}
+
+// Runs body(fitter, i) for every point in chunks, reporting progress between chunks.
+template <typename Body>
+void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, const NeighborGraph& graph, int threads,
+                  const ProgressCallback& progress, double f0, double f1, Body&& body) {
+  const int n = static_cast<int>(pts.cols());
+  const int nt = threads > 0 ? threads : omp_get_max_threads();
+  const int chunk = 1024;
+  const int nchunks = (n + chunk - 1) / chunk;
+  const int step = std::max(1, nchunks / 50);
+  for (int c0 = 0; c0 < nchunks; c0 += step) {
+    const int c1 = std::min(nchunks, c0 + step);
+#pragma omp parallel num_threads(nt)
+    {
+      PointFitter fitter(pts, normals, graph);
+#pragma omp for schedule(dynamic, 1)
+      for (int c = c0; c < c1; ++c) {
+        const int i1 = std::min(n, (c + 1) * chunk);
+        for (int i = c * chunk; i < i1; ++i) body(fitter, i);
+      }
+    }
+    if (progress) progress("curvature", f0 + (f1 - f0) * double(c1) / double(nchunks));
+  }
+}
+
+}  // namespace
+
 CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                     const Eigen::Matrix3Xf& normal_guess, const JetParams& params, int threads,
                                     const ProgressCallback& progress) {
   params.validate();
   const int n = static_cast<int>(points.cols());
   if (graph.size() != n) throw std::invalid_argument("estimateJetCurvature: graph size does not match the points");
-  if (normal_guess.cols() != n) throw std::invalid_argument("estimateJetCurvature: normal_guess size does not match the points");
+  if (normal_guess.cols() != n)
+    throw std::invalid_argument("estimateJetCurvature: normal_guess size does not match the points");
   CurvatureField field;
   field.resize(n, EstimateQuality::FitFailed);
-  const int nt = threads > 0 ? threads : omp_get_max_threads();
-  const int chunk = 4096;
-  const int nchunks = (n + chunk - 1) / chunk;
-  int done_chunks = 0;
   if (progress) progress("curvature", 0.0);
-  for (int c0 = 0; c0 < nchunks; c0 += std::max(1, nchunks / 100)) {
-    const int c1 = std::min(nchunks, c0 + std::max(1, nchunks / 100));
-#pragma omp parallel num_threads(nt)
-    {
-      JetWorkspace ws;
-      std::vector<float> xyz, nrm;
-#pragma omp for schedule(dynamic, 1)
-      for (int c = c0; c < c1; ++c) {
-        const int i1 = std::min(n, (c + 1) * chunk);
-        for (int i = c * chunk; i < i1; ++i) {
-          if (!points.col(i).allFinite()) {
-            field.invalidate(i, EstimateQuality::NonFinitePoint);
-            continue;
-          }
-          const int deg = graph.degree(i);
-          xyz.resize(3 * deg);
-          nrm.resize(3 * deg);
-          int k = 0;
-          for (const int* j = graph.begin(i); j != graph.end(i); ++j, ++k) {
-            for (int a = 0; a < 3; ++a) {
-              xyz[3 * k + a] = points(a, *j);
-              nrm[3 * k + a] = normal_guess(a, *j);
-            }
-          }
-          const Eigen::Vector3f np = normal_guess.col(i);
-          const Eigen::Vector3d pd = points.col(i).cast<double>();
-          const int ns = loadSamples(ws, pd, &np, deg, xyz.data(), nrm.data(),
-                                     params.adjacent_normal_filter && np.allFinite());
-          Eigen::Vector3d n0 = np.cast<double>();
-          if (!n0.allFinite() || n0.norm() < 1e-12) {
-            if (ns < 3) {
-              field.invalidate(i, EstimateQuality::TooFewNeighbors);
-              continue;
-            }
-            n0 = pcaNormal(ws.d, ns);
-          }
-          n0.normalize();
-          const JetCore jc = detail::fitJetCore(ws, ns, pd, n0, params, false);
-          if (jc.quality != EstimateQuality::Ok) {
-            field.invalidate(i, jc.quality);
-            continue;
-          }
-          const JetFit f = toJetFit(jc);
-          field.normal.col(i) = f.normal;
-          field.t_max.col(i) = f.t_max;
-          field.t_min.col(i) = f.t_min;
-          field.k_max[i] = f.k_max;
-          field.k_min[i] = f.k_min;
-          field.e_max[i] = f.e_max;
-          field.e_min[i] = f.e_min;
-          field.residual[i] = f.residual;
-          field.quality[i] = static_cast<std::uint8_t>(EstimateQuality::Ok);
+  const char* ev;
+  const int K1 = (ev = std::getenv("JK1")) ? std::atoi(ev) : 0;
+  const int P1 = (ev = std::getenv("JP1")) ? std::atoi(ev) : 1;
+  const int D1 = (ev = std::getenv("JD1")) ? std::atoi(ev) : 3;
+  const int K2 = (ev = std::getenv("JK2")) ? std::atoi(ev) : 0;
+  const int KE = (ev = std::getenv("JKE")) ? std::atoi(ev) : 0;
+  const int DE = (ev = std::getenv("JDE")) ? std::atoi(ev) : params.degree;
+  Eigen::Matrix3Xf cur = points, nrm = normal_guess;
+  for (int pass = 0; pass < P1 && K1 > 0; ++pass) {
+    Eigen::Matrix3Xf next = cur, nnext = nrm;
+    JetParams p1 = params;
+    p1.degree = D1;
+    forEachPoint(cur, nrm, graph, threads, {}, 0, 0, [&](PointFitter& f, int i) {
+      if (f.load(i, K1, p1) != EstimateQuality::Ok) return;
+      const JetCore jc = f.fitPrefix(f.samples, p1, false);
+      if (jc.quality == EstimateQuality::Ok) {
+        next.col(i) = jc.monge.origin.cast<float>();
+        nnext.col(i) = jc.monge.normal.cast<float>();
+      }
+    });
+    cur.swap(next);
+    nrm.swap(nnext);
+  }
+  forEachPoint(cur, nrm, graph, threads, progress, 0.0, 1.0, [&](PointFitter& f, int i) {
+    if (K2 > 0 || !params.adaptive_scale) {
+      const EstimateQuality q = f.load(i, std::max(K2, KE), params);
+      if (q != EstimateQuality::Ok) {
+        field.invalidate(i, q);
+        return;
+      }
+      storeFit(field, i, f.fitPrefix(K2 > 0 ? K2 + 1 : f.samples, params, false));
+      if (KE > 0 && field.valid(i)) {
+        JetParams pe = params;
+        pe.degree = DE;
+        const JetCore ef = f.fitPrefix(KE + 1, pe, false);
+        if (ef.quality == EstimateQuality::Ok) {
+          field.e_max[i] = static_cast<float>(detail::extremalityAlong(ef, field.t_max.col(i).cast<double>()));
+          field.e_min[i] = static_cast<float>(detail::extremalityAlong(ef, field.t_min.col(i).cast<double>()));
         }
       }
+      return;
     }
-    done_chunks = c1;
-    if (progress) progress("curvature", double(done_chunks) / double(nchunks));
-  }
+    const EstimateQuality q = f.load(i, params.adaptive_scale ? params.max_neighbors : 0, params);
+    if (q != EstimateQuality::Ok) {
+      field.invalidate(i, q);
+      return;
+    }
+    const AdaptiveChoice c = fitAdaptive(f, params);
+    if (!c.ok) {
+      field.invalidate(i, c.quality);
+      return;
+    }
+    storeFit(field, i, c.k_fit);
+    if (c.e_fit.quality == EstimateQuality::Ok && c.e_fit.degree >= 3) {
+      field.e_max[i] = static_cast<float>(detail::extremalityAlong(c.e_fit, field.t_max.col(i).cast<double>()));
+      field.e_min[i] = static_cast<float>(detail::extremalityAlong(c.e_fit, field.t_min.col(i).cast<double>()));
+    }
+  });
   return field;
 }
 

@@ -88,6 +88,7 @@ struct JetWorkspace {
   Eigen::Matrix3Xd d;          // samples relative to p (world axes)
   Eigen::MatrixXd A, Aw;       // scaled Vandermonde rows, weighted copy
   Eigen::VectorXd z, w, r;     // heights, weights, residuals
+  Eigen::VectorXd mask;        // admissibility of each sample (1 or 0), kept across fits
   std::vector<double> tmp;     // median scratch
 };
 
@@ -97,7 +98,7 @@ struct PolyFit {
   double condition = 0.0;
   int inliers = 0;
   bool ok = false;
-  CoeffVec var_diag;     // diagonal of (A^T W A)^-1 (for standard deviations)
+  CoeffMat cov;          // (A^T W A)^-1: times scale^2, the covariance of c
 };
 
 /// Weighted least squares + IRLS on the rows of ws.A / ws.z (n rows, m columns); ws.w holds
@@ -155,13 +156,14 @@ inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, boo
   }
   f.inliers = 0;
   for (int i = 0; i < n; ++i) f.inliers += ws.w[i] >= 0.5;
-  // Condition number of the (weighted) scaled Vandermonde matrix = sqrt of that of M.
-  Eigen::SelfAdjointEigenSolver<CoeffMat> es(M, Eigen::EigenvaluesOnly);
-  const double lmin = es.eigenvalues()(0), lmax = es.eigenvalues()(m - 1);
-  f.condition = lmin > 0.0 ? std::sqrt(lmax / lmin) : INFINITY;
+  // Condition number of the (weighted) scaled Vandermonde matrix ~ sqrt of that of M, estimated
+  // from the pivoted LDLT diagonal (an eigen-decomposition per point costs more than the fit).
+  const auto D = ldlt.vectorD();
+  const double dmin = D.minCoeff(), dmax = D.maxCoeff();
+  f.condition = dmin > 0.0 ? std::sqrt(dmax / dmin) : INFINITY;
   if (want_cov) {
-    CoeffMat I = CoeffMat::Identity(m, m);
-    f.var_diag = ldlt.solve(I).diagonal();
+    const CoeffMat I = CoeffMat::Identity(m, m);
+    f.cov = ldlt.solve(I);
   }
   f.ok = true;
   return f;
@@ -276,14 +278,18 @@ struct JetCore {
   PolyFit fit;
   int degree = 0;
   double h = 0.0;
+  Eigen::Vector3d u, v, n;  // final fitting frame
   EstimateQuality quality = EstimateQuality::FitFailed;
 };
 
-/// ws.d holds n samples relative to p (p itself included as a zero column, or not), ws.w their
-/// admissibility (1 or 0). n0 is the unit normal guess.
+/// ws.d holds the samples relative to p (p itself included as a zero column, or not), ws.mask
+/// their admissibility (1 or 0); the first n are fitted. n0 is the unit normal guess; `degree`
+/// overrides prm.degree when > 0.
 inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& n0,
-                          const JetParams& prm, bool want_cov) {
+                          const JetParams& prm, bool want_cov, int degree_override = 0) {
   JetCore jc;
+  ws.w.resize(std::max<Eigen::Index>(ws.w.size(), n));
+  ws.w.head(n) = ws.mask.head(n);
   int admissible = 0;
   double h = 0.0;
   for (int i = 0; i < n; ++i)
@@ -291,7 +297,7 @@ inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, con
       ++admissible;
       h = std::max(h, ws.d.col(i).norm());
     }
-  int degree = prm.degree;
+  int degree = degree_override > 0 ? degree_override : prm.degree;
   // Degree 4 needs a clear surplus of samples over its 15 unknowns, or the quartic fits noise.
   if (degree == 4 && admissible < 24) degree = 3;
   if (admissible < jetCoeffCount(degree) || !(h > 0.0)) {
@@ -322,10 +328,52 @@ inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, con
     jc.quality = EstimateQuality::IllConditioned;
     return jc;
   }
+  jc.u = u;
+  jc.v = v;
+  jc.n = nn;
   jc.monge = mongeFromPoly(f.c, degree, p, u, v, nn, h);
   jc.quality = EstimateQuality::Ok;
   return jc;
 }
+
+/// Standard deviation of the normal curvature along the unit tangent t (world) and of the
+/// third derivative of the height along t (the extremality), from the fit covariance.
+inline double sigmaCurvature(const JetCore& jc, const Eigen::Vector3d& t) {
+  const double tx = t.dot(jc.u), ty = t.dot(jc.v);
+  const Eigen::Vector3d g(2 * tx * tx, 2 * tx * ty, 2 * ty * ty);
+  const double var = g.dot(jc.fit.cov.block<3, 3>(3, 3) * g);
+  return jc.fit.scale * std::sqrt(std::max(var, 0.0)) / jc.h;
+}
+inline double sigmaExtremality(const JetCore& jc, const Eigen::Vector3d& t) {
+  if (jc.degree < 3) return INFINITY;
+  const double tx = t.dot(jc.u), ty = t.dot(jc.v);
+  const Eigen::Vector4d g(6 * tx * tx * tx, 6 * tx * tx * ty, 6 * tx * ty * ty, 6 * ty * ty * ty);
+  const double var = g.dot(jc.fit.cov.block<4, 4>(6, 6) * g);
+  return jc.fit.scale * std::sqrt(std::max(var, 0.0)) / (jc.h * jc.h);
+}
+/// The fit's extremality along a world tangent t (projected on its tangent plane).
+inline double extremalityAlong(const JetCore& jc, const Eigen::Vector3d& t) {
+  Eigen::Vector2d t2(t.dot(jc.monge.m1), t.dot(jc.monge.m2));
+  const double len = t2.norm();
+  if (!(len > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  t2 /= len;
+  return jc.monge.cubic(t2, t2, t2);
+}
+
+/// Intersection of confidence intervals (Goldenshluger & Nemirovski; Katkovnik): the estimate
+/// of the largest scale whose interval still meets all the smaller scales' intervals.
+struct IciState {
+  double lo = -INFINITY, hi = INFINITY;
+  int chosen = -1;
+  bool broken = false;
+  void add(int j, double value, double sigma, double gamma) {
+    if (broken || !std::isfinite(value)) return;
+    lo = std::max(lo, value - gamma * sigma);
+    hi = std::min(hi, value + gamma * sigma);
+    if (lo > hi && chosen >= 0) broken = true;
+    else chosen = j;
+  }
+};
 
 }  // namespace detail
 }  // namespace crest
