@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -40,9 +39,11 @@ void JetParams::validate() const {
   if (max_iterations < 0) throw std::invalid_argument("JetParams.max_iterations must be >= 0");
   if (!(tolerance > 0.0)) throw std::invalid_argument("JetParams.tolerance must be > 0");
   if (!(scale_floor >= 0.0)) throw std::invalid_argument("JetParams.scale_floor must be >= 0");
-  if (min_neighbors < 1) throw std::invalid_argument("JetParams.min_neighbors must be >= 1");
-  if (max_neighbors < min_neighbors) throw std::invalid_argument("JetParams.max_neighbors must be >= min_neighbors");
-  if (!(ici_gamma > 0.0)) throw std::invalid_argument("JetParams.ici_gamma must be > 0");
+  if (jet_neighbors < 0) throw std::invalid_argument("JetParams.jet_neighbors must be >= 0");
+  if (max_neighbors < 1) throw std::invalid_argument("JetParams.max_neighbors must be >= 1");
+  if (!(noise_threshold > 0.0)) throw std::invalid_argument("JetParams.noise_threshold must be > 0");
+  if (!(noise_exponent >= 0.0)) throw std::invalid_argument("JetParams.noise_exponent must be >= 0");
+  if (noisy_degree < 2 || noisy_degree > 4) throw std::invalid_argument("JetParams.noisy_degree must be 2, 3 or 4");
   if (!(max_condition > 1.0)) throw std::invalid_argument("JetParams.max_condition must be > 1");
 }
 
@@ -182,7 +183,6 @@ struct PointFitter {
   JetWorkspace ws;
   RingGatherer gather;
   std::vector<float> xyz, nrm;
-  std::vector<JetCore> ladder;
   Eigen::Vector3d p, n0;
   int samples = 0;
   PointFitter(const Eigen::Matrix3Xf& pp, const Eigen::Matrix3Xf& n, const NeighborGraph& g)
@@ -217,87 +217,6 @@ struct PointFitter {
     return detail::fitJetCore(ws, std::min(count, samples), p, n0, prm, want_cov, degree);
   }
 };
-
-// Per-point scale selection (JetParams::adaptive_scale): nested fits over a geometric ladder
-// of neighbourhood sizes, for each candidate degree; k from the ICI choice on (k_max, k_min),
-// e from a separate ICI choice (extremalities need larger neighbourhoods than curvatures:
-// their noise falls like r^-3 K^-1/2, not r^-2 K^-1/2). Between degrees the choice with the
-// smaller standard deviation wins.
-struct AdaptiveChoice {
-  JetCore k_fit, e_fit;
-  bool ok = false;
-  EstimateQuality quality = EstimateQuality::FitFailed;
-};
-
-AdaptiveChoice fitAdaptive(PointFitter& f, const JetParams& prm) {
-  AdaptiveChoice best;
-  double best_sk = INFINITY, best_se = INFINITY;
-  const int avail = f.samples - 1;
-  const int dmax = prm.degree, dmin = prm.degree >= 3 ? 3 : 2;
-  for (int degree = dmax; degree >= dmin; --degree) {
-    // Degree 4 needs a clear surplus over its 15 unknowns (fitJetCore falls back otherwise).
-    const int kmin = degree == 4 ? std::max(prm.min_neighbors, 29) : prm.min_neighbors;
-    detail::IciState k1, k2, e1, e2;
-    JetCore ref;  // the smallest scale: orients t across the ladder
-    std::vector<JetCore>& lad = f.ladder;
-    lad.clear();
-    Eigen::Vector3d t_ref = Eigen::Vector3d::Zero();
-    int j = 0;
-    for (double Kd = kmin;; Kd *= std::sqrt(2.0), ++j) {
-      const int K = std::min(static_cast<int>(std::lround(Kd)), prm.max_neighbors);
-      if (K > avail && j > 0) break;
-      JetCore jc = f.fitPrefix(K + 1, prm, true, degree);
-      if (jc.quality != EstimateQuality::Ok || jc.degree != degree) {
-        if (j == 0) best.quality = jc.quality;
-        break;
-      }
-      JetFit out;
-      detail::principalFromMonge(jc.monge, out);
-      Eigen::Vector3d tmax = out.t_max.cast<double>(), tmin = out.t_min.cast<double>();
-      if (j == 0) t_ref = tmax;
-      if (tmax.dot(t_ref) < 0) {
-        tmax = -tmax;
-        tmin = -tmin;
-      }
-      k1.add(j, out.k_max, detail::sigmaCurvature(jc, tmax), prm.ici_gamma);
-      k2.add(j, out.k_min, detail::sigmaCurvature(jc, tmin), prm.ici_gamma);
-      if (degree >= 3) {
-        e1.add(j, detail::extremalityAlong(jc, tmax), detail::sigmaExtremality(jc, tmax), prm.ici_gamma);
-        e2.add(j, detail::extremalityAlong(jc, tmin), detail::sigmaExtremality(jc, tmin), prm.ici_gamma);
-      }
-      lad.push_back(std::move(jc));
-      const bool e_done = degree < 3 || (e1.broken && e2.broken);
-      if ((k1.broken || k2.broken) && e_done) break;
-      if (K >= prm.max_neighbors || K >= avail) break;
-    }
-    if (lad.empty()) continue;
-    const int jk = std::max(0, std::min(k1.chosen, k2.chosen));
-    const JetCore& kf = lad[jk];
-    JetFit out;
-    detail::principalFromMonge(kf.monge, out);
-    const double sk = std::max(detail::sigmaCurvature(kf, out.t_max.cast<double>()),
-                               detail::sigmaCurvature(kf, out.t_min.cast<double>()));
-    if (sk < best_sk) {
-      best_sk = sk;
-      best.k_fit = kf;
-      best.ok = true;
-    }
-    if (degree >= 3) {
-      const int je = std::max(0, std::min(e1.chosen, e2.chosen));
-      const JetCore& ef = lad[je];
-      JetFit eo;
-      detail::principalFromMonge(ef.monge, eo);
-      const double se = std::max(detail::sigmaExtremality(ef, eo.t_max.cast<double>()),
-                                 detail::sigmaExtremality(ef, eo.t_min.cast<double>()));
-      if (se < best_se) {
-        best_se = se;
-        best.e_fit = ef;
-      }
-    }
-  }
-  if (best.ok) best.quality = EstimateQuality::Ok;
-  return best;
-}
 
 void storeFit(CurvatureField& field, int i, const JetCore& jc) {
   if (jc.quality != EstimateQuality::Ok) {
@@ -353,65 +272,61 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   CurvatureField field;
   field.resize(n, EstimateQuality::FitFailed);
   if (progress) progress("curvature", 0.0);
-  const char* ev;
-  const int K1 = (ev = std::getenv("JK1")) ? std::atoi(ev) : 0;
-  const int P1 = (ev = std::getenv("JP1")) ? std::atoi(ev) : 1;
-  const int D1 = (ev = std::getenv("JD1")) ? std::atoi(ev) : 3;
-  const int K2 = (ev = std::getenv("JK2")) ? std::atoi(ev) : 0;
-  const int KE = (ev = std::getenv("JKE")) ? std::atoi(ev) : 0;
-  const int DE = (ev = std::getenv("JDE")) ? std::atoi(ev) : params.degree;
-  Eigen::Matrix3Xf cur = points, nrm = normal_guess;
-  for (int pass = 0; pass < P1 && K1 > 0; ++pass) {
-    Eigen::Matrix3Xf next = cur, nnext = nrm;
-    JetParams p1 = params;
-    p1.degree = D1;
-    forEachPoint(cur, nrm, graph, threads, {}, 0, 0, [&](PointFitter& f, int i) {
-      if (f.load(i, K1, p1) != EstimateQuality::Ok) return;
-      const JetCore jc = f.fitPrefix(f.samples, p1, false);
-      if (jc.quality == EstimateQuality::Ok) {
-        next.col(i) = jc.monge.origin.cast<float>();
-        nnext.col(i) = jc.monge.normal.cast<float>();
-      }
-    });
-    cur.swap(next);
-    nrm.swap(nnext);
-  }
-  forEachPoint(cur, nrm, graph, threads, progress, 0.0, 1.0, [&](PointFitter& f, int i) {
-    if (K2 > 0 || !params.adaptive_scale) {
-      const EstimateQuality q = f.load(i, std::max(K2, KE), params);
-      if (q != EstimateQuality::Ok) {
-        field.invalidate(i, q);
-        return;
-      }
-      storeFit(field, i, f.fitPrefix(K2 > 0 ? K2 + 1 : f.samples, params, false));
-      if (KE > 0 && field.valid(i)) {
-        JetParams pe = params;
-        pe.degree = DE;
-        const JetCore ef = f.fitPrefix(KE + 1, pe, false);
-        if (ef.quality == EstimateQuality::Ok) {
-          field.e_max[i] = static_cast<float>(detail::extremalityAlong(ef, field.t_max.col(i).cast<double>()));
-          field.e_min[i] = static_cast<float>(detail::extremalityAlong(ef, field.t_min.col(i).cast<double>()));
-        }
-      }
-      return;
-    }
-    const EstimateQuality q = f.load(i, params.adaptive_scale ? params.max_neighbors : 0, params);
+  // Stage 1: a robust jet of the requested degree per point on its jet_neighbors nearest samples.
+  // Its residual, in units of the local sample spacing, says how noisy the neighbourhood is.
+  std::vector<float> eta(n, std::numeric_limits<float>::quiet_NaN());
+  const double f1 = params.adaptive_scale ? 0.5 : 1.0;
+  forEachPoint(points, normal_guess, graph, threads, progress, 0.0, f1, [&](PointFitter& f, int i) {
+    const EstimateQuality q = f.load(i, params.jet_neighbors, params);
     if (q != EstimateQuality::Ok) {
       field.invalidate(i, q);
       return;
     }
-    const AdaptiveChoice c = fitAdaptive(f, params);
-    if (!c.ok) {
-      field.invalidate(i, c.quality);
-      return;
-    }
-    storeFit(field, i, c.k_fit);
-    if (c.e_fit.quality == EstimateQuality::Ok && c.e_fit.degree >= 3) {
-      field.e_max[i] = static_cast<float>(detail::extremalityAlong(c.e_fit, field.t_max.col(i).cast<double>()));
-      field.e_min[i] = static_cast<float>(detail::extremalityAlong(c.e_fit, field.t_min.col(i).cast<double>()));
+    const JetCore jc = f.fitPrefix(f.samples, params, false);
+    storeFit(field, i, jc);
+    if (jc.quality == EstimateQuality::Ok) {
+      // Spacing of `samples` points spread over a disc of radius h.
+      const double spacing = jc.h * std::sqrt(M_PI / f.samples);
+      eta[i] = static_cast<float>(jc.fit.scale * jc.h / spacing);
     }
   });
-  return field;
+  if (!params.adaptive_scale) return field;
+  // Stage 2: where the residual shows noise, the jet is refitted on a larger neighbourhood (the
+  // curvature noise of a fit of radius r falls like sigma * spacing / r^3) with a lower degree
+  // (less variance for the same radius); e, which is a derivative more, gets the largest one.
+  CurvatureField out = field;
+  forEachPoint(points, normal_guess, graph, threads, progress, f1, 1.0, [&](PointFitter& f, int i) {
+    if (!field.valid(i)) return;
+    // Local noise level: median over the point and its graph neighbours (an outlier's own
+    // residual should not decide for its neighbourhood, nor one lucky fit).
+    float vals[64];
+    int m = 0;
+    if (std::isfinite(eta[i])) vals[m++] = eta[i];
+    for (const int* j = graph.begin(i); j != graph.end(i) && m < 64; ++j)
+      if (std::isfinite(eta[*j])) vals[m++] = eta[*j];
+    if (m == 0) return;
+    std::nth_element(vals, vals + m / 2, vals + m);
+    const double noise = vals[m / 2];
+    if (noise <= params.noise_threshold) return;
+    const double grow = std::pow(noise / params.noise_threshold, params.noise_exponent);
+    const int K = std::min(params.max_neighbors, static_cast<int>(std::lround(params.jet_neighbors * grow)));
+    const int Ke = std::min(params.max_neighbors, 2 * K);
+    if (f.load(i, std::max(K, Ke), params) != EstimateQuality::Ok) return;
+    JetParams pk = params;
+    pk.degree = std::min(params.degree, params.noisy_degree);
+    const JetCore jk = f.fitPrefix(K + 1, pk, false);
+    if (jk.quality != EstimateQuality::Ok) return;
+    storeFit(out, i, jk);
+    if (Ke > K) {
+      const JetCore je = f.fitPrefix(Ke + 1, pk, false);
+      if (je.quality == EstimateQuality::Ok && je.degree >= 3) {
+        out.e_max[i] = static_cast<float>(detail::extremalityAlong(je, out.t_max.col(i).cast<double>()));
+        out.e_min[i] = static_cast<float>(detail::extremalityAlong(je, out.t_min.col(i).cast<double>()));
+      }
+    }
+  });
+  return out;
 }
+
 
 }  // namespace crest

@@ -2,7 +2,9 @@
 // z = -1/2 (k1 x^2 + k2 y^2) - 1/6 (e1 x^3 + 3 b1 x^2 y + 3 b2 x y^2 + e2 y^3) - q x^2 y^2 / 4
 // with the normal +z, so (convex positive) k_max = k1 along +x, k_min = k2 along +y,
 // e_max = e1, e_min = e2 at the origin. Patches are rotated and moved so no axis is special.
+#include <crest/analytic_surface.h>
 #include <crest/jet_fit.h>
+#include <crest/normals.h>
 
 #include "detail/jet_kernel.h"
 
@@ -11,6 +13,7 @@
 #include <Eigen/Geometry>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 namespace {
@@ -156,3 +159,32 @@ TEST(JetFit, ParamsValidate) {
 }
 
 }  // namespace
+
+// The cloud estimator, both stages (noisy samples trigger the per-point rescaling), gives
+// bit-identical results with 1 and 2 threads.
+TEST(JetCurvature, SameResultWithOneAndTwoThreads) {
+  const auto surf = crest::makeSurface("ellipsoid");
+  crest::SampleParams sp;
+  sp.count = 3000;
+  sp.seed = 3;
+  sp.noise = 0.2;
+  sp.outlier_fraction = 0.02;
+  const auto s = crest::sampleSurface(*surf, sp);
+  const crest::NeighborGraph g = crest::buildNeighborGraph(s.points, crest::NeighborhoodParams::knn(20), 1);
+  crest::NormalParams np;
+  const crest::NormalResult nr = crest::estimateNormals(s.points, g, np);
+  const crest::CurvatureField a = crest::estimateJetCurvature(s.points, g, nr.normals, {}, 1);
+  const crest::CurvatureField b = crest::estimateJetCurvature(s.points, g, nr.normals, {}, 2);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GT(a.countValid(), 2900);
+  auto same = [](const auto& x, const auto& y) {
+    return x.size() == y.size() && std::memcmp(x.data(), y.data(), sizeof(*x.data()) * x.size()) == 0;
+  };
+  EXPECT_TRUE(same(a.k_max, b.k_max));
+  EXPECT_TRUE(same(a.k_min, b.k_min));
+  EXPECT_TRUE(same(a.e_max, b.e_max));
+  EXPECT_TRUE(same(a.e_min, b.e_min));
+  EXPECT_TRUE(same(a.t_max, b.t_max));
+  EXPECT_TRUE(same(a.normal, b.normal));
+  EXPECT_TRUE(a.quality == b.quality);
+}

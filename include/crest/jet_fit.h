@@ -61,15 +61,20 @@ struct JetParams {
   /// Drop neighbours whose guessed normal makes an obtuse angle with the centre's (the other
   /// side of a thin sheet, or a badly oriented outlier). Needs neighbour normals.
   bool adjacent_normal_filter = true;
-  /// Per-point scale selection: neighbourhoods are gathered from the graph rings up to
-  /// max_neighbors points and the fit size is chosen per point from nested fits by the
-  /// intersection-of-confidence-intervals rule (bias grows with the radius, noise shrinks).
+  /// Samples of the per-point jet: p and its jet_neighbors nearest (gathered through the graph
+  /// rings when the graph has fewer; 0 = the graph's own neighbourhood). 30 with degree 4:
+  /// the smallest size at which a quartic is well determined (15 unknowns, 2x surplus).
+  int jet_neighbors = 30;
+  /// Per-point scale: where the jet residual (robust scale, in units of the local sample
+  /// spacing, median over the graph neighbours) exceeds noise_threshold, k and t are refitted on
+  /// jet_neighbors * (residual / noise_threshold)^noise_exponent samples (at most max_neighbors) with degree
+  /// min(degree, noisy_degree), and e on twice as many. Clean data keep the first jet. Off:
+  /// the first jet everywhere.
   bool adaptive_scale = true;
-  /// Adaptive scale: the smallest and largest neighbourhood size tried.
-  int min_neighbors = 20;
-  int max_neighbors = 160;
-  /// Adaptive scale: width of the confidence intervals in standard deviations.
-  double ici_gamma = 2.0;
+  double noise_threshold = 0.05;
+  double noise_exponent = 1.5;
+  int noisy_degree = 3;
+  int max_neighbors = 256;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 

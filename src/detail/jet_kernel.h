@@ -336,21 +336,6 @@ inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, con
   return jc;
 }
 
-/// Standard deviation of the normal curvature along the unit tangent t (world) and of the
-/// third derivative of the height along t (the extremality), from the fit covariance.
-inline double sigmaCurvature(const JetCore& jc, const Eigen::Vector3d& t) {
-  const double tx = t.dot(jc.u), ty = t.dot(jc.v);
-  const Eigen::Vector3d g(2 * tx * tx, 2 * tx * ty, 2 * ty * ty);
-  const double var = g.dot(jc.fit.cov.block<3, 3>(3, 3) * g);
-  return jc.fit.scale * std::sqrt(std::max(var, 0.0)) / jc.h;
-}
-inline double sigmaExtremality(const JetCore& jc, const Eigen::Vector3d& t) {
-  if (jc.degree < 3) return INFINITY;
-  const double tx = t.dot(jc.u), ty = t.dot(jc.v);
-  const Eigen::Vector4d g(6 * tx * tx * tx, 6 * tx * tx * ty, 6 * tx * ty * ty, 6 * ty * ty * ty);
-  const double var = g.dot(jc.fit.cov.block<4, 4>(6, 6) * g);
-  return jc.fit.scale * std::sqrt(std::max(var, 0.0)) / (jc.h * jc.h);
-}
 /// The fit's extremality along a world tangent t (projected on its tangent plane).
 inline double extremalityAlong(const JetCore& jc, const Eigen::Vector3d& t) {
   Eigen::Vector2d t2(t.dot(jc.monge.m1), t.dot(jc.monge.m2));
@@ -359,21 +344,6 @@ inline double extremalityAlong(const JetCore& jc, const Eigen::Vector3d& t) {
   t2 /= len;
   return jc.monge.cubic(t2, t2, t2);
 }
-
-/// Intersection of confidence intervals (Goldenshluger & Nemirovski; Katkovnik): the estimate
-/// of the largest scale whose interval still meets all the smaller scales' intervals.
-struct IciState {
-  double lo = -INFINITY, hi = INFINITY;
-  int chosen = -1;
-  bool broken = false;
-  void add(int j, double value, double sigma, double gamma) {
-    if (broken || !std::isfinite(value)) return;
-    lo = std::max(lo, value - gamma * sigma);
-    hi = std::min(hi, value + gamma * sigma);
-    if (lo > hi && chosen >= 0) broken = true;
-    else chosen = j;
-  }
-};
 
 }  // namespace detail
 }  // namespace crest

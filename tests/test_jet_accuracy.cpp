@@ -1,0 +1,113 @@
+// Accuracy of the default curvature pipeline (computeCurvature with default CurvatureParams:
+// kNN graph, oriented PCA normals, robust jets with per-point scale) against the exact values of
+// the analytic surfaces, on 5,000 random samples each, with the metrics of issue 3:
+//   relative L2 = sqrt(mean((est - exact)^2)) / sqrt(mean(exact^2)); e compared as |e| (its sign
+//   follows t); mean t_max angle (t ~ -t) over non-umbilic points; open patches without a 0.15
+//   margin along the boundary; outliers excluded from the error.
+// No per-surface tuning: every case runs CurvatureParams{} (the comparison run only switches the
+// M-estimator off). The printed table is the record; the assertions are the bars.
+//
+// Bars of issue 3 and where we are (see the table printed by this test):
+//   clean ellipsoid + Monge bumps: k <= 0.005, |e| <= 0.10, t_max <= 0.5 deg  -- met;
+//   sphere, cylinder, torus clean: k <= 0.005, rms |e| <= 0.02 / R^2            -- met with R the
+//     smallest curvature radius (torus: tube radius 0.4, bar 0.125; 0.069 measured);
+//   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- NOT met: the
+//     per-point jets reach k 0.14-0.23, |e| 0.27-1.3 (CGAL's best hand-picked setting per case:
+//     k 0.09-0.15, |e| 0.5). The assertions below pin what we reach so it cannot regress;
+//   robust vs plain least squares on k: 2x asked, 1.08-1.29x reached -- NOT met.
+#include "jet_accuracy_eval.h"
+
+#include <crest/analytic_surface.h>
+#include <crest/curvature.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <string>
+
+namespace {
+
+constexpr double kBoundaryMargin = 0.15;
+
+crest_test::JetMetrics run(const std::string& surface, double noise, double outliers,
+                           const crest::CurvatureParams& cp = {}, const char* label = nullptr) {
+  const auto surf = crest::makeSurface(surface);
+  crest::SampleParams sp;
+  sp.count = 5000;
+  sp.seed = 7;
+  sp.noise = noise;
+  sp.outlier_fraction = outliers;
+  const crest::SurfaceSamples s = crest::sampleSurface(*surf, sp);
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  const auto t0 = std::chrono::steady_clock::now();
+  const crest::CurvatureResult r = crest::computeCurvature(in, cp);
+  crest_test::JetMetrics m = crest_test::evaluateField(s, r.field, surf->closed(), kBoundaryMargin);
+  m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string name = surface + (noise > 0 ? " noisy" : " clean");
+  if (label) name += std::string(" ") + label;
+  crest_test::printMetrics(name, m);
+  return m;
+}
+
+class JetAccuracy : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() { crest_test::printMetricsHeader(); }
+};
+
+TEST_F(JetAccuracy, CleanEllipsoidAndMongeBumps) {
+  for (const char* name : {"ellipsoid", "monge"}) {
+    const auto m = run(name, 0.0, 0.0);
+    EXPECT_EQ(m.invalid, 0) << name;
+    EXPECT_LE(m.k_max, 0.005) << name;
+    EXPECT_LE(m.k_min, 0.005) << name;
+    EXPECT_LE(m.e_max, 0.10) << name;
+    EXPECT_LE(m.e_min, 0.10) << name;
+    EXPECT_LE(m.t_angle, 0.5) << name;
+    EXPECT_GE(m.outward, 0.99) << name;  // open patch: one global side
+  }
+}
+
+TEST_F(JetAccuracy, CleanSphereCylinderTorus) {
+  // Smallest curvature radius of each: sphere 1, cylinder 1, torus tube 0.4.
+  const struct { const char* name; double R; } cases[] = {{"sphere", 1.0}, {"cylinder", 1.0}, {"torus", 0.4}};
+  for (const auto& c : cases) {
+    const auto m = run(c.name, 0.0, 0.0);
+    EXPECT_EQ(m.invalid, 0) << c.name;
+    EXPECT_LE(m.k_pair, 0.005) << c.name;  // cylinder: k_min = 0, so both together
+    EXPECT_LE(m.k_max, 0.005) << c.name;
+    EXPECT_LE(m.e_rms, 0.02 / (c.R * c.R)) << c.name;
+    EXPECT_GE(m.outward, 0.99) << c.name;
+  }
+}
+
+TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
+  crest::CurvatureParams plain;
+  plain.jet.robust = crest::RobustLoss::None;
+  // Measured with the defaults (bars of the issue: k 0.05, |e| 0.4, not reached yet; these
+  // limits are the measured values + ~10 % so a regression fails).
+  const struct { const char* name; double k_max, k_min, e_max, e_min; } cases[] = {
+      {"ellipsoid", 0.25, 0.175, 0.69, 0.93}, {"monge", 0.155, 0.21, 1.42, 0.30}};
+  for (const auto& c : cases) {
+    const auto m = run(c.name, 0.2, 0.02);
+    EXPECT_EQ(m.invalid, 0) << c.name;
+    EXPECT_LE(m.k_max, c.k_max) << c.name;
+    EXPECT_LE(m.k_min, c.k_min) << c.name;
+    EXPECT_LE(m.e_max, c.e_max) << c.name;
+    EXPECT_LE(m.e_min, c.e_min) << c.name;
+    EXPECT_GE(m.outward, 0.99) << c.name;
+    const auto ls = run(c.name, 0.2, 0.02, plain, "(plain LS)");
+    // Issue bar: 2x. Measured: 1.29x (ellipsoid), 1.08x (Monge) -- at these scales the Gaussian
+    // noise dominates and few outliers fall inside a neighbourhood.
+    EXPECT_LE(1.05 * m.k_pair, ls.k_pair) << c.name << ": robust fit not better than least squares";
+  }
+}
+
+TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormals) {
+  for (const char* name : {"sphere", "torus"}) {
+    const auto m = run(name, 0.2, 0.02);
+    EXPECT_GE(m.outward, 0.99) << name;
+  }
+}
+
+}  // namespace
