@@ -1,0 +1,131 @@
+// Benchmark (not a test) of the curvature pipeline on a large randomly ordered cloud, next to a
+// bare kNN pass and PCL's NormalEstimationOMP + PrincipalCurvaturesEstimation on the same cloud
+// and the same k. Everything is measured in one run and printed as ratios to the kNN pass.
+//
+//   bench_curvature [points = 1000000] [k = 20] [file = /tmp/crest_bench_curvature.ply]
+//
+// The cloud: clean uniform samples of the analytic ellipsoid (semi-axes 1.5, 1, 0.6) in the
+// sampler's (random) order, written as binary PLY so "read" is a real file read.
+#include <crest/analytic_surface.h>
+#include <crest/curvature.h>
+#include <crest/io.h>
+#include <crest/jet_fit.h>
+#include <crest/neighbor_graph.h>
+#include <crest/normals.h>
+
+#include <pcl/features/normal_3d_omp.h>
+#include <pcl/features/principal_curvatures.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+namespace {
+
+double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
+
+struct Times {
+  double read = 0, knn = 0, normals = 0, jets = 0;
+  double full() const { return read + knn + normals + jets; }
+};
+
+template <typename V>
+bool sameBits(const V& a, const V& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), sizeof(*a.data()) * a.size()) == 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int n = argc > 1 ? std::atoi(argv[1]) : 1000000;
+  const int k = argc > 2 ? std::atoi(argv[2]) : 20;
+  const std::string file = argc > 3 ? argv[3] : "/tmp/crest_bench_curvature.ply";
+  if (n < 100 || k < 3) {
+    std::fprintf(stderr, "usage: bench_curvature [points >= 100] [k >= 3] [file.ply]\n");
+    return 2;
+  }
+  {
+    crest::SampleParams sp;
+    sp.count = n;
+    sp.seed = 11;
+    const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+    crest::SurfaceData d;
+    d.points = s.points;
+    crest::writeSurface(file, d);
+  }
+  std::printf("cloud: %d samples of the ellipsoid (1.5, 1, 0.6) in random order, k = %d, %s\n", n, k, file.c_str());
+
+  Times t[3];
+  crest::CurvatureField fields[3];
+  for (int threads : {1, 2}) {
+    double t0 = now();
+    const crest::SurfaceData d = crest::readSurface(file);
+    t[threads].read = now() - t0;
+    crest::CurvatureParams cp;
+    cp.neighborhood = crest::NeighborhoodParams::knn(k);
+    cp.threads = threads;
+    crest::CurvatureInput in;
+    in.points = &d.points;
+    crest::CurvatureResult r = crest::computeCurvature(in, cp);
+    for (const auto& st : r.stage_seconds) {
+      if (st.first == "neighbors") t[threads].knn = st.second;
+      if (st.first == "normals") t[threads].normals = st.second;
+      if (st.first == "curvature") t[threads].jets = st.second;
+    }
+    fields[threads] = std::move(r.field);
+    std::printf("crest, %d thread%s: read %.2f s, kNN %.2f s, normals %.2f s, jets %.2f s, total %.2f s (%d valid)\n",
+                threads, threads > 1 ? "s" : "", t[threads].read, t[threads].knn, t[threads].normals, t[threads].jets,
+                t[threads].full(), fields[threads].countValid());
+    std::fflush(stdout);
+  }
+  const crest::CurvatureField& a = fields[1];
+  const crest::CurvatureField& b = fields[2];
+  const bool same = sameBits(a.k_max, b.k_max) && sameBits(a.k_min, b.k_min) && sameBits(a.e_max, b.e_max) &&
+                    sameBits(a.e_min, b.e_min) && sameBits(a.t_max, b.t_max) && sameBits(a.normal, b.normal);
+  std::printf("1 vs 2 threads: %s\n", same ? "bit-identical" : "DIFFERENT");
+
+  // PCL on the same cloud and k.
+  const crest::SurfaceData d = crest::readSurface(file);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->resize(d.points.cols());
+  for (int i = 0; i < d.points.cols(); ++i) (*cloud)[i].getVector3fMap() = d.points.col(i);
+  double pcl_t[3] = {0, 0, 0};
+  for (int threads : {1, 2}) {
+    const double t0 = now();
+    pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+    pcl::NormalEstimationOMP<pcl::PointXYZ, pcl::Normal> ne(threads);
+    ne.setInputCloud(cloud);
+    ne.setSearchMethod(tree);
+    ne.setKSearch(k);
+    pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
+    ne.compute(*normals);
+    const double t1 = now();
+    pcl::PrincipalCurvaturesEstimation<pcl::PointXYZ, pcl::Normal, pcl::PrincipalCurvatures> pc;
+    pc.setInputCloud(cloud);
+    pc.setInputNormals(normals);
+    pc.setSearchMethod(tree);
+    pc.setKSearch(k);
+    pcl::PointCloud<pcl::PrincipalCurvatures> curv;
+    pc.compute(curv);
+    pcl_t[threads] = now() - t0;
+    std::printf("PCL, %d thread%s: NormalEstimationOMP %.2f s + PrincipalCurvaturesEstimation (serial) %.2f s = %.2f s\n",
+                threads, threads > 1 ? "s" : "", t1 - t0, now() - t1, pcl_t[threads]);
+    std::fflush(stdout);
+  }
+
+  std::printf("\n%-8s %12s %12s %12s %12s %12s %12s\n", "threads", "kNN pts/s", "jets pts/s", "full pts/s",
+              "jets/kNN", "full/kNN", "PCL/kNN");
+  for (int threads : {1, 2}) {
+    const Times& x = t[threads];
+    std::printf("%-8d %12.0f %12.0f %12.0f %12.2f %12.2f %12.2f\n", threads, n / x.knn, n / x.jets, n / x.full(),
+                x.jets / x.knn, x.full() / x.knn, pcl_t[threads] / x.knn);
+  }
+  std::printf("full / PCL pair: %.2f (1 thread), %.2f (2 threads); speed-up 1 -> 2 threads: full %.2f, jets %.2f\n",
+              t[1].full() / pcl_t[1], t[2].full() / pcl_t[2], t[1].full() / t[2].full(), t[1].jets / t[2].jets);
+  return same ? 0 : 1;
+}
