@@ -220,8 +220,18 @@ inline std::vector<GoodCase> goodInputCases() {
   nan_grid += "nan 1 2\n1 inf 0\n-inf -inf -inf\n";
   std::string nan_ply = plyHead("ascii", "67");
   nan_ply += "nan nan nan\n" + gridXyz(8) + "0 0 nan\n3 inf 3\n";
+  // An organized 8 x 8 depth image with 3 NaN holes, as PCL writes one.
+  std::string organized = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\n"
+                          "COUNT 1 1 1\nWIDTH 8\nHEIGHT 8\nVIEWPOINT 0 0 10 1 0 0 0\nPOINTS 64\nDATA ascii\n";
+  for (int r = 0; r < 8; ++r)
+    for (int c = 0; c < 8; ++c)
+      organized += (r * 8 + c == 9 || r * 8 + c == 30 || r * 8 + c == 63) ? "nan nan nan\n"
+                                                                           : std::to_string(c) + " " + std::to_string(r) + " 0\n";
   return {
       {"NaNAndInfPointsXyz", "nan_inf.xyz", nan_grid, 67, 3},
+      // Through the CLI an organized cloud gets the 5 x 5 pixel-window graph, too small for the
+      // jet fit near the border: the 16 pixels 2 or more from the border must be valid.
+      {"OrganizedPcdWithNaNHoles", "depth.pcd", organized, 64, 3, 16},
       {"NaNAndInfPointsPly", "nan_inf.ply", nan_ply, 67, 3},
       // Every point twice: the jet estimator (default k = 20) finds the one-sided border
       // neighbourhoods ill-conditioned (24 border positions, 48 points); the 25 interior

@@ -88,10 +88,26 @@ TEST_P(CliGoodInput, InfoAndCurvatureExit0WithIndexAlignedOutput) {
   keep.weld = false;
   const crest::SurfaceData o = crest::readSurface(out, keep);
   ASSERT_EQ(o.points.cols(), in.points.cols());
+  const crest::PointFields f = crest::readPointFields(out);
+  const crest::Column* k_max = f.find("k_max");
+  const crest::Column* quality = f.find("quality");
+  ASSERT_TRUE(k_max && quality) << "curvature output without k_max / quality";
+  int valid = 0;
   for (Eigen::Index i = 0; i < in.points.cols(); ++i) {
-    if (in.points.col(i).allFinite()) EXPECT_EQ(o.points.col(i), in.points.col(i)) << i;
-    else EXPECT_TRUE(o.points.col(i).array().isNaN().all()) << i;
+    const std::size_t u = static_cast<std::size_t>(i);
+    if (in.points.col(i).allFinite()) {
+      EXPECT_EQ(o.points.col(i), in.points.col(i)) << i;
+      if (quality->get(u) == 0) {
+        ++valid;
+        EXPECT_NEAR(k_max->get(u), 0.0, 1e-3) << i;  // every good case is a plane
+      }
+    } else {
+      EXPECT_TRUE(o.points.col(i).array().isNaN().all()) << i;
+      EXPECT_TRUE(std::isnan(k_max->get(u))) << i;
+      EXPECT_NE(quality->get(u), 0.0) << i;
+    }
   }
+  EXPECT_GE(valid, c.min_valid < 0 ? c.points - c.non_finite : c.min_valid);
 }
 
 INSTANTIATE_TEST_SUITE_P(Cli, CliGoodInput, ::testing::ValuesIn(goodInputCases()), caseName<GoodCase>);
