@@ -8,6 +8,8 @@
 //      kNN pass (buildNeighborGraph, k = 20), wall and process CPU time (the machine may be
 //      shared: CPU time is the fairer figure), estimator alone and whole pipeline
 //      (kNN + PCA normals + estimator).
+// focal-mf is the focal estimator with FocalParams::matrix_free (rows evaluated on the graph
+// itself, no assembled operator).
 // Errors: relative L2 = sqrt(sum (est - exact)^2 / sum exact^2); max = max |est - exact| /
 // max |exact| (crest::detail::compareWithExact, the same metric the tests assert).
 // Usage: bench_estimators [speed_points=1000000] [accuracy_points=20000] [threads=0]
@@ -28,6 +30,7 @@
 #include <ctime>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace {
@@ -66,13 +69,18 @@ Input makeInput(const crest::AnalyticSurface& s, int count, double noise, int th
   return in;
 }
 
-const char* kMethods[] = {"jet", "tensor", "focal"};
+const char* kMethods[] = {"jet", "tensor", "focal", "focal-mf"};
 
 crest::CurvatureField runMethod(int m, const Input& in, int threads) {
   switch (m) {
     case 0: return crest::estimateJetCurvature(in.samples.points, in.graph, in.guess, {}, threads);
     case 1: return crest::estimateTensorCurvature(in.samples.points, in.graph, in.guess, {}, threads);
-    default: return crest::estimateFocalCurvature(in.samples.points, in.graph, in.guess, {}, threads);
+    case 2: return crest::estimateFocalCurvature(in.samples.points, in.graph, in.guess, {}, threads);
+    default: {
+      crest::FocalParams p;
+      p.matrix_free = true;
+      return crest::estimateFocalCurvature(in.samples.points, in.graph, in.guess, p, threads);
+    }
   }
 }
 
@@ -99,7 +107,7 @@ int main(int argc, char** argv) {
   for (const Case& c : cases) {
     for (double noise : {0.0, 0.2}) {
       const Input in = makeInput(*c.surface, acc_n, noise, nt);
-      for (int m = 0; m < 3; ++m) {
+      for (int m = 0; m < 4; ++m) {
         const crest::CurvatureField f = runMethod(m, in, nt);
         const crest::detail::FieldErrors e = crest::detail::compareWithExact(f, in.samples, c.margin);
         std::printf("%-10s %-9s %-5.1f | %6.4f / %6.4f | %6.4f / %6.4f | %6.4f / %6.4f | %6.4f / %6.4f | %d\n", c.name,
@@ -133,12 +141,24 @@ int main(int argc, char** argv) {
   };
   row("bare kNN pass (k=20)", knn);
   row("PCA normals", pca);
-  for (int m = 0; m < 3; ++m) {
+  for (int m = 0; m < 4; ++m) {
     int valid = 0;
     const Timing t = timeIt([&] { valid = runMethod(m, in, nt).countValid(); });
     row(std::string(kMethods[m]) + " estimator", t);
     row(std::string(kMethods[m]) + " pipeline", Timing{knn.wall + pca.wall + t.wall, knn.cpu + pca.cpu + t.cpu});
     if (valid < speed_n * 99 / 100) std::printf("  (%s: only %d valid points)\n", kMethods[m], valid);
   }
+  // Where the focal estimator spends its time (its progress marks: after the pointwise normals,
+  // after building and applying the Laplacian, end of the Jacobian fits).
+  std::vector<std::pair<double, double>> marks;
+  const auto t0 = std::chrono::steady_clock::now();
+  crest::estimateFocalCurvature(big.points, in.graph, in.guess, {}, nt, [&](const char*, double f) {
+    marks.emplace_back(f, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  });
+  std::printf("focal breakdown (wall s):");
+  const char* names[] = {"", "normals", "laplacian", "jacobian"};
+  for (std::size_t k = 1; k < marks.size() && k < 4; ++k)
+    std::printf(" %s %.2f", names[k], marks[k].second - marks[k - 1].second);
+  std::printf("\n");
   return 0;
 }

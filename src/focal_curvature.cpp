@@ -1,7 +1,5 @@
 #include <crest/focal_curvature.h>
 
-#include <crest/jet_fit.h>
-
 #include "detail/focal_kernels.h"
 
 #include <algorithm>
@@ -17,20 +15,25 @@ namespace crest {
 void FocalParams::validate() const {
   laplacian.validate();
   if (lowpass_modes < 0) throw std::invalid_argument("FocalParams.lowpass_modes must be >= 0");
+  if (!(matrix_free_support > 0.0) || !std::isfinite(matrix_free_support))
+    throw std::invalid_argument("FocalParams.matrix_free_support must be a positive finite number");
   if (normal_degree < 2 || normal_degree > 4) throw std::invalid_argument("FocalParams.normal_degree must be 2, 3 or 4");
   if (jacobian_neighbors < 0) throw std::invalid_argument("FocalParams.jacobian_neighbors must be >= 0");
 }
 
 Eigen::Matrix3Xf pointwiseNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                   const Eigen::Matrix3Xf& normal_guess, int degree, int threads) {
-  JetParams jp;
-  jp.degree = degree;
-  jp.robust = RobustLoss::None;
-  jp.adaptive_scale = false;
-  const CurvatureField f = estimateJetCurvature(points, graph, normal_guess, jp, threads);
+  if (degree < 2 || degree > 4) throw std::invalid_argument("pointwiseNormals: degree must be 2, 3 or 4");
   Eigen::Matrix3Xf n = normal_guess;
-  for (int i = 0; i < f.size(); ++i)
-    if (f.valid(i) && f.normal.col(i).allFinite()) n.col(i) = f.normal.col(i);
+  const int nt = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel for schedule(dynamic, 512) num_threads(nt)
+  for (int i = 0; i < graph.size(); ++i) {
+    const Eigen::Vector3d g = normal_guess.col(i).cast<double>();
+    if (!points.col(i).allFinite() || !g.allFinite() || g.squaredNorm() == 0.0) continue;
+    Eigen::Vector3d m;
+    if (detail::jetNormal(points, points.col(i).cast<double>(), graph.begin(i), graph.degree(i), g.normalized(), degree, m))
+      n.col(i) = m.cast<float>();
+  }
   return n;
 }
 
@@ -62,6 +65,94 @@ Eigen::Matrix3Xf spectralLowpass(const Eigen::Matrix3Xf& points, const NeighborG
   return (sp.eigenvectors * coeff).transpose().cast<float>();
 }
 
+// s = -(Delta r) . n and q = -(Delta n) . n at every point, matrix-free on the graph itself:
+// row i uses its own neighbours only (no symmetrisation, no assembly), with the same heat
+// kernel, second-order quadrature correction and self-normalisation as the assembled
+// operator's pointwise rows (crest/laplacian.h), the kernel time tied to the neighbourhood
+// radius r_i (sqrt(t_i) = r_i / support) and a density area weight A_j ~ r_j^2 / degree_j.
+// Exact for quadratic surfaces once the corrected moments vanish:
+//   sum w' (d . n) / (sum w' |d|^2 / 4) = -(k1 + k2),  (n_j - n_i) . n_i = -|S x|^2 / 2 + ...
+void matrixFreeSQ(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, const Eigen::Matrix3Xf& normals,
+                  double support, int threads, Eigen::VectorXd& s_out, Eigen::VectorXd& q_out, std::vector<char>& ok) {
+  const int n = graph.size();
+  s_out.setZero(n);
+  q_out.setZero(n);
+  ok.assign(n, 0);
+  Eigen::VectorXd area(n);
+  for (int i = 0; i < n; ++i) {
+    const int deg = graph.degree(i);
+    area[i] = deg > 0 ? static_cast<double>(graph.sqDistBegin(i)[deg - 1]) / deg : 0.0;
+  }
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<Eigen::Vector4d> phis;
+    std::vector<double> ws, dn, nn, r2s;
+#pragma omp for schedule(dynamic, 512)
+    for (int i = 0; i < n; ++i) {
+      const int deg = graph.degree(i);
+      const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+      if (deg < 5 || !points.col(i).allFinite() || !nrm.allFinite()) continue;
+      const Eigen::Vector3d p = points.col(i).cast<double>();
+      Eigen::Vector3d e1, e2;
+      detail::tangentBasis(nrm, e1, e2);
+      const double reach2 = graph.sqDistBegin(i)[deg - 1];
+      const double t = reach2 / (support * support);
+      phis.clear();
+      ws.clear();
+      dn.clear();
+      nn.clear();
+      r2s.clear();
+      Eigen::Vector4d first = Eigen::Vector4d::Zero();
+      Eigen::Matrix4d second = Eigen::Matrix4d::Zero();
+      double wsum = 0.0;
+      const int* nb = graph.begin(i);
+      for (int a = 0; a < deg; ++a) {
+        const int j = nb[a];
+        const Eigen::Vector3d nj = normals.col(j).cast<double>();
+        if (!nj.allFinite() || !(area[j] > 0.0)) continue;
+        const Eigen::Vector3d d = points.col(j).cast<double>() - p;
+        const double r2 = d.squaredNorm();
+        const double w = area[j] * std::exp(-r2 / (4.0 * t));
+        const double u = d.dot(e1), v = d.dot(e2);
+        const Eigen::Vector4d phi(u, v, u * u - v * v, 2.0 * u * v);
+        phis.push_back(phi);
+        ws.push_back(w);
+        dn.push_back(d.dot(nrm));
+        nn.push_back((nj - nrm).dot(nrm));
+        r2s.push_back(r2);
+        first += w * phi;
+        second.noalias() += w * phi * phi.transpose();
+        wsum += w;
+      }
+      if (ws.size() < 5 || !(wsum > 0.0)) continue;
+      Eigen::Vector4d c = Eigen::Vector4d::Zero();
+      const double l2 = (second(0, 0) + second(1, 1)) / wsum;
+      if (l2 > 0.0) {
+        const Eigen::Vector4d s4(1.0 / std::sqrt(l2), 1.0 / std::sqrt(l2), 1.0 / l2, 1.0 / l2);
+        const Eigen::Matrix4d a = s4.asDiagonal() * second * s4.asDiagonal();
+        const Eigen::LDLT<Eigen::Matrix4d> ldlt(a);
+        if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-8) c = s4.asDiagonal() * ldlt.solve(-(s4.asDiagonal() * first));
+      }
+      double moment = 0.0, sd = 0.0, sn = 0.0;
+      for (int attempt = 0; attempt < 2; ++attempt) {
+        moment = sd = sn = 0.0;
+        for (std::size_t a = 0; a < ws.size(); ++a) {
+          const double w = ws[a] * (1.0 + c.dot(phis[a]));
+          moment += w * r2s[a];
+          sd += w * dn[a];
+          sn += w * nn[a];
+        }
+        if (moment > 0.0) break;
+        c.setZero();  // a correction that flips the second moment (lopsided rows) is worse than none
+      }
+      if (!(moment > 0.0)) continue;
+      s_out[i] = -sd / (0.25 * moment);
+      q_out[i] = -sn / (0.25 * moment);
+      ok[i] = std::isfinite(s_out[i]) && std::isfinite(q_out[i]);
+    }
+  }
+}
+
 }  // namespace
 
 CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, const NeighborGraph& graph,
@@ -82,31 +173,40 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
       params.refine_normals ? pointwiseNormals(points, graph, normal_guess, params.normal_degree, nt) : normal_guess;
   if (progress) progress("curvature", 0.3);
 
-  // s and q from one application of the operator to [x y z nx ny nz].
-  const PointLaplacian L = buildPointLaplacian(points, laplacianGraph(points, graph, lp), normals, lp);
-  Eigen::MatrixXd f(n, 6);
-  f.leftCols(3) = points.cast<double>().transpose();
-  f.rightCols(3) = normals.cast<double>().transpose();
-  for (int i = 0; i < n; ++i)
-    if (!f.row(i).allFinite()) f.row(i).setZero();  // invalid points have empty rows anyway
-  const Eigen::MatrixXd lf = L.apply(f);
+  Eigen::VectorXd kmax(n), kmin(n), sv, qv;
+  std::vector<char> ok(n, 0);
+  if (params.matrix_free) {
+    matrixFreeSQ(points, graph, normals, params.matrix_free_support, nt, sv, qv, ok);
+  } else {
+    // s and q from one application of the assembled operator to [x y z nx ny nz].
+    const PointLaplacian L = buildPointLaplacian(points, laplacianGraph(points, graph, lp), normals, lp);
+    Eigen::MatrixXd f(n, 6);
+    f.leftCols(3) = points.cast<double>().transpose();
+    f.rightCols(3) = normals.cast<double>().transpose();
+    for (int i = 0; i < n; ++i)
+      if (!f.row(i).allFinite()) f.row(i).setZero();  // invalid points have empty rows anyway
+    const Eigen::MatrixXd lf = L.apply(f);
+    sv.resize(n);
+    qv.resize(n);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+      sv[i] = -lf.row(i).head<3>().dot(nrm);
+      qv[i] = -lf.row(i).tail<3>().dot(nrm);
+      ok[i] = nrm.allFinite() && L.area[i] > 0.0 && std::isfinite(sv[i]) && std::isfinite(qv[i]);
+    }
+  }
   if (progress) progress("curvature", 0.7);
 
   CurvatureField out;
   out.resize(n, EstimateQuality::FitFailed);
-  Eigen::VectorXd kmax(n), kmin(n);
-  std::vector<char> ok(n, 0);
-#pragma omp parallel for schedule(static) num_threads(nt)
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d nrm = normals.col(i).cast<double>();
-    if (!input_points.col(i).allFinite()) continue;
-    if (!nrm.allFinite() || !(L.area[i] > 0.0)) continue;
-    const double s = -lf.row(i).head<3>().dot(nrm);
-    const double q = -lf.row(i).tail<3>().dot(nrm);
-    const double root = std::sqrt(std::max(0.0, 2.0 * q - s * s));
-    kmax[i] = 0.5 * (s + root);
-    kmin[i] = 0.5 * (s - root);
-    ok[i] = std::isfinite(kmax[i]) && std::isfinite(kmin[i]);
+    if (!ok[i] || !input_points.col(i).allFinite()) {
+      ok[i] = 0;
+      continue;
+    }
+    const double root = std::sqrt(std::max(0.0, 2.0 * qv[i] - sv[i] * sv[i]));
+    kmax[i] = 0.5 * (sv[i] + root);
+    kmin[i] = 0.5 * (sv[i] - root);
   }
 
   const int jn = params.jacobian_neighbors;

@@ -10,6 +10,7 @@
 
 #include <Eigen/Geometry>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 
@@ -52,6 +53,9 @@ void print(const char* name, const crest::detail::FieldErrors& e) {
 TEST(FocalCurvature, ParamsValidate) {
   crest::FocalParams p;
   p.lowpass_modes = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.matrix_free_support = 0;
   EXPECT_THROW(p.validate(), std::invalid_argument);
   p = {};
   p.laplacian.kernel_width = -1;
@@ -119,9 +123,10 @@ TEST(FocalCurvature, DISABLED_Study) {
 }
 
 // The bar: focal k relative L2 <= 0.03 on the clean ellipsoid at 20,000 points
-// (measured 0.0272 with the default jet normals; 0.0159 with exact normals). e from the normal
-// component of the focal Jacobian: |e_max| 0.143, |e_min| 0.303. The signed comparison checks
-// the sign of e against the exact ellipsoid (a flipped sign would give ~2).
+// (measured 0.0254 with the default pointwise jet normals and kernel support 3.5; 0.0272 with
+// support 5; 0.0159 with exact normals at support 5). e from the normal component of the focal
+// Jacobian: |e_max| 0.142, |e_min| 0.331. The signed comparison checks the sign of e against
+// the exact ellipsoid (a flipped sign would give ~2).
 TEST(FocalCurvature, EllipsoidAccuracy) {
   const auto ell = crest::makeEllipsoid();
   const Cloud c = makeCloud(*ell, 20000);
@@ -132,13 +137,13 @@ TEST(FocalCurvature, EllipsoidAccuracy) {
   EXPECT_LT(e.k_max_inf, 0.1);
   EXPECT_LT(e.e_max_l2, 0.17);
   EXPECT_LT(e.e_min_l2, 0.35);
-  EXPECT_LT(e.e_max_signed_l2, 0.17);
-  EXPECT_LT(e.e_min_signed_l2, 0.37);
+  EXPECT_LT(e.e_max_signed_l2, 0.16);
+  EXPECT_LT(e.e_min_signed_l2, 0.38);
   EXPECT_LT(e.t_max_sin, 0.01);
 }
 
 // The focal area element D_max = -e_max (k_max - k_min) / k_max^3 t_max (DESIGN.md) gives
-// the same e with the same sign (measured signed e_max 0.133, e_min 0.358).
+// the same e with the same sign (measured signed e_max 0.134, e_min 0.435).
 TEST(FocalCurvature, AreaElementSignOnEllipsoid) {
   const auto ell = crest::makeEllipsoid();
   const Cloud c = makeCloud(*ell, 20000);
@@ -146,8 +151,22 @@ TEST(FocalCurvature, AreaElementSignOnEllipsoid) {
   p.derivative = crest::FocalParams::Derivative::AreaElement;
   const auto e = run(c, p);
   print("ellipsoid 20k area element", e);
-  EXPECT_LT(e.e_max_signed_l2, 0.16);
-  EXPECT_LT(e.e_min_signed_l2, 0.40);
+  EXPECT_LT(e.e_max_signed_l2, 0.15);
+  EXPECT_LT(e.e_min_signed_l2, 0.46);
+}
+
+// Matrix-free rows on the 20-NN graph (measured k 0.0291, max-norm k_max 0.41).
+TEST(FocalCurvature, MatrixFreeOnEllipsoid) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud c = makeCloud(*ell, 20000);
+  crest::FocalParams p;
+  p.matrix_free = true;
+  const auto e = run(c, p);
+  print("ellipsoid 20k matrix-free", e);
+  EXPECT_EQ(e.invalid, 0);
+  EXPECT_LT(e.k_l2, 0.03);
+  EXPECT_LT(e.k_max_inf, 0.45);
+  EXPECT_LT(e.e_max_signed_l2, 0.25);
 }
 
 TEST(FocalCurvature, IndependentOfThreads) {
@@ -162,4 +181,81 @@ TEST(FocalCurvature, IndependentOfThreads) {
     ASSERT_EQ(a.e_max[i], b.e_max[i]);
     ASSERT_EQ(a.t_max.col(i), b.t_max.col(i));
   }
+}
+
+// Kernel support / width trade-off on the 20-NN graph (self-normalised kernel): which settings
+// keep k accurate without widening the graph. Prints k error and wall time.
+TEST(FocalCurvature, DISABLED_SupportStudy) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud ce = makeCloud(*ell, 20000, 0.0);
+  for (double support : {2.5, 3.0, 3.5, 4.0, 5.0}) {
+    for (double w : {0.6, 0.7, 0.8, 1.0}) {
+      crest::FocalParams p;
+      p.laplacian.support = support;
+      p.laplacian.kernel_width = w;
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto e = run(ce, p);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      char name[64];
+      std::snprintf(name, sizeof name, "support %.1f width %.1f %.2fs", support, w, s);
+      print(name, e);
+    }
+  }
+}
+
+TEST(FocalCurvature, DISABLED_SpeedStudy) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud c20 = makeCloud(*ell, 20000, 0.0);
+  const Cloud c = makeCloud(*ell, 200000, 0.0);
+  auto now = [] { return std::chrono::steady_clock::now(); };
+  auto sec = [](auto a, auto b) { return std::chrono::duration<double>(b - a).count(); };
+  for (auto [support, w] : {std::pair{5.0, 0.8}, {4.0, 0.8}, {3.5, 0.8}, {2.8, 0.8}, {2.5, 0.9}, {2.6, 0.85}}) {
+    crest::FocalParams p;
+    p.laplacian.support = support;
+    p.laplacian.kernel_width = w;
+    char name[64];
+    std::snprintf(name, sizeof name, "support %.1f width %.2f", support, w);
+    print(name, run(c20, p));
+    const auto t0 = now();
+    const Eigen::Matrix3Xf nrm = crest::pointwiseNormals(c.samples.points, c.graph, c.guess, 2, 1);
+    const auto t1 = now();
+    bool widened = false;
+    const crest::NeighborGraph g = crest::laplacianGraph(c.samples.points, c.graph, p.laplacian, &widened);
+    const auto t2 = now();
+    const crest::PointLaplacian L = crest::buildPointLaplacian(c.samples.points, g, nrm, p.laplacian);
+    const auto t3 = now();
+    Eigen::MatrixXd f(c.samples.size(), 6);
+    f.leftCols(3) = c.samples.points.cast<double>().transpose();
+    f.rightCols(3) = nrm.cast<double>().transpose();
+    const Eigen::MatrixXd lf = L.apply(f);
+    const auto t4 = now();
+    std::printf("    200k 1 thread: normals %.2f graph %.2f (widened %d) build %.2f apply %.2f; whole %.2f\n",
+                sec(t0, t1), sec(t1, t2), int(widened), sec(t2, t3), sec(t3, t4), sec(t0, t4));
+    const auto t5 = now();
+    crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, p, 1);
+    std::printf("    whole estimator %.2f\n", sec(t5, now()));
+  }
+}
+
+TEST(FocalCurvature, DISABLED_MatrixFreeStudy) {
+  const auto ell = crest::makeEllipsoid();
+  const auto monge = crest::makeSurface("monge_patch");
+  const Cloud ce = makeCloud(*ell, 20000, 0.0);
+  const Cloud cm = makeCloud(*monge, 20000, 0.0);
+  const Cloud big = makeCloud(*ell, 200000, 0.0);
+  for (double support : {2.0, 2.5, 3.0, 3.5, 4.0}) {
+    crest::FocalParams p;
+    p.matrix_free_support = support;
+    char name[64];
+    std::snprintf(name, sizeof name, "matrix-free support %.1f", support);
+    print(name, run(ce, p));
+    print("  monge patch", run(cm, p, 0.1));
+    const auto t0 = std::chrono::steady_clock::now();
+    crest::estimateFocalCurvature(big.samples.points, big.graph, big.guess, p, 1);
+    std::printf("    200k 1 thread %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  crest::FocalParams p;
+  p.matrix_free = false;
+  print("assembled", run(ce, p));
+  print("  monge patch", run(cm, p, 0.1));
 }

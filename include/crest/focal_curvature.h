@@ -29,6 +29,13 @@
 
 namespace crest {
 
+/// The Laplacian settings FocalParams starts from (support 3.5, see FocalParams::laplacian).
+inline LaplacianParams focalLaplacianDefaults() {
+  LaplacianParams p;
+  p.support = 3.5;
+  return p;
+}
+
 struct FocalParams {
   /// How e (and t) are read off the fitted focal Jacobian.
   enum class Derivative {
@@ -39,7 +46,21 @@ struct FocalParams {
     /// division by k_max - k_min, so it stays finite at umbilics).
     NormalComponent,
   };
-  LaplacianParams laplacian;  ///< the operator (kernel width, normalisation, correction)
+  /// The assembled operator (used when matrix_free is false). Its kernel is cut at 3.5 sqrt(t)
+  /// here instead of the Laplacian's default 5 (the self-normalisation absorbs the cut): on
+  /// the 20-NN graph no widening is needed. Measured (clean ellipsoid, 20k points): k rel L2
+  /// 0.0254 vs 0.0272, 3x less time at 200k points; the max-norm of e_min is worse (2.8 vs 0.7).
+  LaplacianParams laplacian = focalLaplacianDefaults();
+  /// Evaluate Delta r and Delta n row by row on the graph itself (same heat kernel, quadrature
+  /// correction and self-normalisation as the assembled pointwise operator, density area
+  /// weights instead of Voronoi cells, no widening, no sparse matrices). false: assemble the
+  /// crest/laplacian.h operator on laplacianGraph() (the one with the convergence proofs).
+  /// Measured (clean ellipsoid, 20k points): k rel L2 0.0291 vs 0.0254 assembled, but max-norm
+  /// errors of k 5x larger (0.41 vs 0.08): off by default.
+  bool matrix_free = false;
+  /// Matrix-free kernel: sqrt(t_i) = (farthest graph neighbour) / matrix_free_support
+  /// (2.0 / 2.5 / 3.0 / 3.5 / 4.0 measured k 0.0299 / 0.0292 / 0.0291 / 0.0315 / 0.17).
+  double matrix_free_support = 3.0;
   /// Project Delta r and Delta n on a normal fitted at the point itself (a degree-2 jet);
   /// false: use the given normals as they are. The PCA normal of a neighbourhood is the normal
   /// at its centroid and biases H by 4-16 % (research notes §3.6), so keep this on unless the

@@ -4,6 +4,7 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 
 namespace crest {
@@ -48,6 +49,66 @@ struct LinearFit2 {
     return true;
   }
 };
+
+}  // namespace detail
+}  // namespace crest
+
+namespace crest {
+namespace detail {
+
+/// Unit normal at p of a least-squares height polynomial of the given degree (2-4) fitted to the
+/// neighbours in the frame of `guess` (fitted with its constant term, so p itself need not lie
+/// on the fit), re-fitted once in the frame of the first fitted normal. Oriented like `guess`.
+/// This is the pointwise normal of a plain (non-robust) osculating jet, without the curvature
+/// and extremality outputs: the focal and tensor estimators only need the normal, and the small
+/// normal-equation solve here is several times cheaper than the full jet machinery.
+/// `nb` gives `count` neighbour indices into `points`. Returns false (normal untouched) if fewer
+/// samples than coefficients or the system is singular.
+inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, const int* nb, int count,
+                      const Eigen::Vector3d& guess, int degree, Eigen::Vector3d& normal) {
+  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 15, 15>;
+  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 15, 1>;
+  const int terms = (degree + 1) * (degree + 2) / 2;
+  if (count < terms + 1) return false;
+  double r2 = 0.0;
+  for (int a = 0; a < count; ++a) r2 = std::max(r2, (points.col(nb[a]).cast<double>() - p).squaredNorm());
+  if (!(r2 > 0.0)) return false;
+  const double inv_r = 1.0 / std::sqrt(r2);
+  Eigen::Vector3d n = guess;
+  for (int pass = 0; pass < 2; ++pass) {
+    Eigen::Vector3d e1, e2;
+    tangentBasis(n, e1, e2);
+    Mat ata = Mat::Zero(terms, terms);
+    Vec atb = Vec::Zero(terms);
+    Vec row(terms);
+    for (int a = 0; a < count; ++a) {
+      const Eigen::Vector3d d = (points.col(nb[a]).cast<double>() - p) * inv_r;
+      const double x = d.dot(e1), y = d.dot(e2), z = d.dot(n);
+      double xp[5] = {1, x, 0, 0, 0}, yp[5] = {1, y, 0, 0, 0};
+      for (int k = 2; k <= degree; ++k) {
+        xp[k] = xp[k - 1] * x;
+        yp[k] = yp[k - 1] * y;
+      }
+      int t = 0;
+      for (int k = 0; k <= degree; ++k)  // monomials x^(k-j) y^j by total degree: 1, x, y, x^2, ...
+        for (int j = 0; j <= k; ++j) row[t++] = xp[k - j] * yp[j];
+      ata.noalias() += row * row.transpose();
+      atb.noalias() += z * row;
+    }
+    // p itself is a sample too (z = 0 at the origin).
+    ata(0, 0) += 1.0;
+    const Eigen::LDLT<Mat> ldlt(ata);
+    if (ldlt.info() != Eigen::Success) return false;
+    const Vec c = ldlt.solve(atb);
+    if (!c.allFinite()) return false;
+    // Height z = c0 + c1 x + c2 y + ...: normal (-c1, -c2, 1) at the origin (scaling cancels).
+    const Eigen::Vector3d m = (n - c[1] * e1 - c[2] * e2).normalized();
+    if (!m.allFinite()) return false;
+    n = m;
+  }
+  normal = n.dot(guess) >= 0.0 ? n : -n;
+  return true;
+}
 
 }  // namespace detail
 }  // namespace crest
