@@ -252,10 +252,24 @@ Image render(const RenderInput& in, const RenderParams& p) {
   rot.row(0) = f.right.transpose();
   rot.row(1) = f.up.transpose();
   rot.row(2) = f.forward.transpose();
+  // The sensor view is a pinhole projection from the origin (a depth image is in the sensor
+  // frame): an orthographic view along +z would collapse a floor seen at a grazing angle into a
+  // line. Every other view is orthographic. Points behind the sensor are not drawn.
+  const bool perspective = !p.use_camera && p.view == ViewPreset::Sensor;
+  auto view = [&](const Eigen::Vector3f& q, Eigen::Vector3f& c) {
+    c = rot * q;
+    if (!perspective) return true;
+    if (!(c[2] > 0.0f)) return false;
+    c[0] /= c[2];
+    c[1] /= c[2];
+    return true;
+  };
   float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+  std::vector<float> depths;
   auto grow = [&](const Eigen::Vector3f& q) {
-    if (!q.allFinite()) return;
-    const Eigen::Vector3f c = rot * q;
+    Eigen::Vector3f c;
+    if (!q.allFinite() || !view(q, c)) return;
+    if (perspective) depths.push_back(c[2]);
     for (int k = 0; k < 3; ++k) lo[k] = std::min(lo[k], c[k]), hi[k] = std::max(hi[k], c[k]);
   };
   for (Eigen::Index i = 0; i < n; ++i) grow(pts.col(i));
@@ -274,11 +288,19 @@ Image render(const RenderInput& in, const RenderParams& p) {
   const float cx = 0.5f * (lo[0] + hi[0]), cy = 0.5f * (lo[1] + hi[1]);
   const float ox = 0.5f * (p.width - bar_space), oy = 0.5f * p.height;
   auto screen = [&](const Eigen::Vector3f& q, float& sx, float& sy, float& z) {
-    const Eigen::Vector3f c = rot * q;
+    Eigen::Vector3f c;
+    if (!view(q, c)) return false;
     sx = ox + (c[0] - cx) * scale;
     sy = oy - (c[1] - cy) * scale;
     z = c[2];
+    return true;
   };
+  // Perspective: lengths at the median depth set the splat size (world length -> pixels).
+  float length_scale = scale;
+  if (perspective && !depths.empty()) {
+    std::nth_element(depths.begin(), depths.begin() + static_cast<std::ptrdiff_t>(depths.size() / 2), depths.end());
+    length_scale = scale / std::max(depths[depths.size() / 2], 1e-12f);
+  }
 
   double spacing = in.spacing;
   if (spacing <= 0.0 && n > 1) spacing = estimateSpacing(pts);
@@ -286,7 +308,7 @@ Image render(const RenderInput& in, const RenderParams& p) {
   const float min_side = static_cast<float>(std::min(p.width, p.height));
   const float radius = p.point_radius_px > 0.0f
                            ? p.point_radius_px
-                           : std::min(0.03f * min_side, std::max(1.0f, 2.0f * static_cast<float>(spacing) * scale));
+                           : std::min(0.03f * min_side, std::max(1.0f, 2.0f * static_cast<float>(spacing) * length_scale));
 
   // Scalar range (robust by default) and map type.
   float smin = p.scalar_min, smax = p.scalar_max;
@@ -324,7 +346,7 @@ Image render(const RenderInput& in, const RenderParams& p) {
     const Eigen::Vector3f q = pts.col(i);
     if (!q.allFinite()) continue;
     float sx, sy, z;
-    screen(q, sx, sy, z);
+    if (!screen(q, sx, sy, z)) continue;
     float shade;
     const bool have_n = in.normals && in.normals->col(i).allFinite() && in.normals->col(i).norm() > 0.0f;
     if (have_n) {
@@ -346,7 +368,7 @@ Image render(const RenderInput& in, const RenderParams& p) {
   if (in.lines) {
     const float width = p.line_width_px > 0.0f ? p.line_width_px : std::max(2.0f, min_side / 300.0f);
     // Lines lie on the surface: accept them unless a splat is in front by a few spacings.
-    const float slack = 3.0f * std::max(static_cast<float>(spacing), radius / scale);
+    const float slack = 3.0f * std::max(static_cast<float>(spacing), radius / length_scale);
     const Rgb ridge = toRgb(p.ridge_color), valley = toRgb(p.valley_color);
     const Rgb other{0, 0, 0};
     const auto& lv = in.lines->vertices;
@@ -354,8 +376,7 @@ Image render(const RenderInput& in, const RenderParams& p) {
       const Eigen::Vector3f a = lv.col(e[0]), b = lv.col(e[1]);
       if (!a.allFinite() || !b.allFinite()) continue;
       float ax, ay, az, bx, by, bz;
-      screen(a, ax, ay, az);
-      screen(b, bx, by, bz);
+      if (!screen(a, ax, ay, az) || !screen(b, bx, by, bz)) continue;
       const int steps = 1 + static_cast<int>(std::ceil(std::max(std::abs(bx - ax), std::abs(by - ay))));
       for (int s = 0; s <= steps; ++s) {
         const float t = static_cast<float>(s) / static_cast<float>(steps);

@@ -136,6 +136,61 @@ TEST_F(RenderSphere, ScalarColoursAndColourBar) {
   EXPECT_EQ(drawn, 140);
 }
 
+// The sensor view is a pinhole from the origin: a floor y = 0.5 seen from z = 1 to z = 3 (a
+// depth camera looking along it) covers rows from the horizon down, the nearer part lower and
+// wider; orthographic along z it would collapse into one row. Exact: the floor point at depth z
+// projects to y / z = 0.5 / z, so depth 1 lies three times as far below the horizon (y = 0) as
+// depth 3, and the projected image spans y / z in [1/6, 1/2] and x / z in [-0.2, 0.2] (near)
+// down to [-0.2 / 3, 0.2 / 3] (far).
+TEST(Render, SensorViewIsAPinholeFromTheOrigin) {
+  const int nx = 80, nz = 120;
+  Eigen::Matrix3Xf floor(3, nx * nz);
+  for (int i = 0; i < nz; ++i)
+    for (int j = 0; j < nx; ++j)
+      floor.col(i * nx + j) << -0.2f + 0.4f * j / (nx - 1), 0.5f, 1.0f + 2.0f * i / (nz - 1);
+  const Eigen::Matrix3Xf normals = Eigen::Vector3f(0, -1, 0).replicate(1, nx * nz);
+  crest::RenderInput in;
+  in.points = &floor;
+  in.normals = &normals;
+  crest::RenderParams p;
+  p.width = 200;
+  p.height = 200;
+  p.view = crest::ViewPreset::Sensor;
+  const crest::Image img = crest::render(in, p);
+  const std::array<std::uint8_t, 3> white{255, 255, 255};
+  auto rowWidth = [&](int y) {
+    int w = 0;
+    for (int x = 0; x < img.width; ++x) w += img.pixel(x, y) != white;
+    return w;
+  };
+  int rows = 0, first = -1, last = -1;
+  for (int y = 0; y < img.height; ++y)
+    if (rowWidth(y) > 0) {
+      ++rows;
+      if (first < 0) first = y;
+      last = y;
+    }
+  // Fitted to 90% of the image: the extent 0.4 x 1/3 scales by 450 px, so 150 rows are drawn.
+  EXPECT_NEAR(rows, 150, 8);
+  // Bottom rows (depth ~1) are three times as wide as the top rows (depth ~3): 180 vs 60 px.
+  const int near_w = rowWidth(last - 3), far_w = rowWidth(first + 3);
+  EXPECT_NEAR(near_w, 180, 12);
+  EXPECT_NEAR(far_w, 64, 12);
+  // Orthographic views of the same floor along +z stay a thin band.
+  p.use_camera = true;
+  p.camera.eye = {0, 0, -1};
+  p.camera.target = {0, 0, 0};
+  p.camera.up = {0, -1, 0};
+  const crest::Image ortho = crest::render(in, p);
+  int ortho_rows = 0;
+  for (int y = 0; y < ortho.height; ++y) {
+    int w = 0;
+    for (int x = 0; x < ortho.width; ++x) w += ortho.pixel(x, y) != white;
+    ortho_rows += w > 0;
+  }
+  EXPECT_LT(ortho_rows, 40);
+}
+
 TEST(Render, PngRoundTripIsExact) {
   crest::Image img;
   img.width = 17;

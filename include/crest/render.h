@@ -5,8 +5,9 @@
 // (Lambert, two-sided so that a few flipped normals do not punch black holes) or coloured by a
 // scalar field with a colour bar. Polylines are drawn on top with a depth test against the
 // splats (a small offset towards the camera keeps lines lying on the surface visible): ridges
-// red, valleys blue. The projection is orthographic and fitted to the bounding box of
-// everything drawn, so no camera distance needs choosing.
+// red, valleys blue. The projection is orthographic (the sensor view of a depth image: a
+// pinhole from the origin) and fitted to the bounding box of everything drawn, so no camera
+// distance needs choosing.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,7 +39,8 @@ enum class ViewPreset {
   Side,    ///< looking along -x (camera on the +x side), z up
   Top,     ///< looking down -z, y up
   Iso,     ///< looking along (-1, 1, -1) (camera at +x, -y, +z), z up
-  Sensor,  ///< looking along +z from the origin with y down: how a depth camera sees its image
+  Sensor,  ///< pinhole view from the origin along +z with y down: how a depth camera sees its
+           ///< image (the only perspective preset; points with z <= 0 are not drawn)
 };
 /// "auto", "front", "side", "top", "iso", "sensor"; throws std::invalid_argument otherwise.
 ViewPreset parseViewPreset(const std::string& name);
