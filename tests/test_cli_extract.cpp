@@ -254,11 +254,12 @@ TEST(CliExtract, ThresholdModesRegionAndThreadsDeterminism) {
 // A neighbourhood too small for the fit leaves most points NaN: exit 0, but a warning says why.
 TEST(CliExtract, WarnsWhenMostPointsCannotBeEstimated) {
   const std::string out = tmpPath("extract_small_k.ply");
-  auto r = runCrest("extract " + ellipsoid() + " -o " + out + " -k 6");
+  // Spacing about 0.033: a radius of 0.05 holds about 5 neighbours, too few for most fits.
+  auto r = runCrest("extract " + ellipsoid() + " -o " + out + " --radius 0.05");
   EXPECT_EQ(r.code, 0) << r.err;
   EXPECT_NE(r.err.find("crest: warning: " + ellipsoid() + ": only "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("too few neighbours); try a larger -k"), std::string::npos) << r.err;
-  r = runCrest("extract " + ellipsoid() + " -o " + out + " -k 6 -q");
+  EXPECT_NE(r.err.find("too few neighbours); try a larger --radius"), std::string::npos) << r.err;
+  r = runCrest("extract " + ellipsoid() + " -o " + out + " --radius 0.05 -q");
   EXPECT_EQ(r.code, 0);
   EXPECT_TRUE(r.err.empty()) << "--quiet: " << r.err;
   r = runCrest("extract " + ellipsoid() + " -o " + out);
