@@ -8,6 +8,8 @@
 // truncated, lying header, unparsable number, out-of-range face index, absurd size, no finite
 // point -- throws InputError with a one-line message "<path>: <problem>"; nothing is allocated
 // from a header count before that count has been checked against the file size.
+// readPointFields and readPolylines read crest's own outputs back (every per-point column in
+// its type; polylines from PLY / OBJ / VTK) under the same rules.
 //
 // Writing: per-point PLY / PCD with any set of scalar columns, generic PLY elements, polylines
 // as PLY (vertex + edge), OBJ (v + l) and legacy VTK POLYDATA. Every writer writes a temporary
