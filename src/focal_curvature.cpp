@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -22,17 +23,23 @@ void FocalParams::validate() const {
 }
 
 Eigen::Matrix3Xf pointwiseNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                  const Eigen::Matrix3Xf& normal_guess, int degree, int threads) {
+                                  const Eigen::Matrix3Xf& normal_guess, int degree, int threads,
+                                  Eigen::VectorXf* residual) {
   if (degree < 2 || degree > 4) throw std::invalid_argument("pointwiseNormals: degree must be 2, 3 or 4");
   Eigen::Matrix3Xf n = normal_guess;
+  if (residual) residual->setConstant(graph.size(), std::numeric_limits<float>::quiet_NaN());
   const int nt = threads > 0 ? threads : omp_get_max_threads();
 #pragma omp parallel for schedule(dynamic, 512) num_threads(nt)
   for (int i = 0; i < graph.size(); ++i) {
     const Eigen::Vector3d g = normal_guess.col(i).cast<double>();
     if (!points.col(i).allFinite() || !g.allFinite() || g.squaredNorm() == 0.0) continue;
     Eigen::Vector3d m;
-    if (detail::jetNormal(points, points.col(i).cast<double>(), graph.begin(i), graph.degree(i), g.normalized(), degree, m))
+    double res = 0.0;
+    if (detail::jetNormal(points, points.col(i).cast<double>(), graph.begin(i), graph.degree(i), g.normalized(), degree, m,
+                          &res)) {
       n.col(i) = m.cast<float>();
+      if (residual) (*residual)[i] = static_cast<float>(res);
+    }
   }
   return n;
 }

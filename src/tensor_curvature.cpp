@@ -17,6 +17,9 @@ void TensorParams::validate() const {
   if (normal_degree < 2 || normal_degree > 4) throw std::invalid_argument("TensorParams.normal_degree must be 2, 3 or 4");
   if (tensor_neighbors < 0) throw std::invalid_argument("TensorParams.tensor_neighbors must be >= 0");
   if (derivative_neighbors < 0) throw std::invalid_argument("TensorParams.derivative_neighbors must be >= 0");
+  if (!(noise_threshold >= 0.0) || !std::isfinite(noise_threshold))
+    throw std::invalid_argument("TensorParams.noise_threshold must be finite and >= 0");
+  if (noisy_neighbors < 1) throw std::invalid_argument("TensorParams.noisy_neighbors must be >= 1");
   if (!(weight_sigma >= 0.0) || !std::isfinite(weight_sigma))
     throw std::invalid_argument("TensorParams.weight_sigma must be finite and >= 0");
 }
@@ -54,8 +57,33 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
   const int nt = threads > 0 ? threads : omp_get_max_threads();
   if (progress) progress("curvature", 0.0);
   const Eigen::Matrix3Xf& points = input_points;
-  const Eigen::Matrix3Xf normals =
-      params.refine_normals ? pointwiseNormals(points, graph, normal_guess, params.normal_degree, nt) : normal_guess;
+  Eigen::VectorXf residual;
+  Eigen::Matrix3Xf normals = params.refine_normals
+                                 ? pointwiseNormals(points, graph, normal_guess, params.normal_degree, nt, &residual)
+                                 : normal_guess;
+  // Noise adaptation: a wider graph for everything when the fits' residuals say the cloud is
+  // noisy (the finite differences below divide normal noise by the spacing).
+  NeighborGraph noisy_graph;
+  const NeighborGraph* g1 = &graph;
+  int derivative_neighbors = params.derivative_neighbors;
+  if (params.refine_normals && params.noise_threshold > 0.0) {
+    std::vector<float> r;
+    r.reserve(n);
+    for (int i = 0; i < n; ++i)
+      if (std::isfinite(residual[i])) r.push_back(residual[i]);
+    const double h = graph.meanSpacing();
+    if (!r.empty() && h > 0.0) {
+      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+      const double eta = r[r.size() / 2] / (2.0 * h);
+      if (eta > params.noise_threshold) {
+        noisy_graph = buildNeighborGraph(points, NeighborhoodParams::knn(params.noisy_neighbors), nt);
+        g1 = &noisy_graph;
+        normals = pointwiseNormals(points, noisy_graph, normal_guess, params.normal_degree, nt);
+        derivative_neighbors = std::max(derivative_neighbors, params.noisy_neighbors);
+      }
+    }
+  }
+  const NeighborGraph& tgraph = *g1;
   if (progress) progress("curvature", 0.4);
 
   // Stage 1: II per point, stored as the ambient tensor T = E II E^T (E = [e1 e2]) so that
@@ -78,14 +106,14 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
     Eigen::Vector3d e1, e2;
     detail::tangentBasis(np, e1, e2);
     const Eigen::Vector3d p = points.col(i).cast<double>();
-    const int deg = params.tensor_neighbors > 0 ? std::min(params.tensor_neighbors, graph.degree(i)) : graph.degree(i);
-    const double r2 = farthestSq(graph, i, deg);
+    const int deg = params.tensor_neighbors > 0 ? std::min(params.tensor_neighbors, tgraph.degree(i)) : tgraph.degree(i);
+    const double r2 = farthestSq(tgraph, i, deg);
     Eigen::Matrix3d ata = Eigen::Matrix3d::Zero();
     Eigen::Vector3d atb = Eigen::Vector3d::Zero();
     double bb = 0.0;
     int used = 0;
-    const int* nb = graph.begin(i);
-    const float* d2 = graph.sqDistBegin(i);
+    const int* nb = tgraph.begin(i);
+    const float* d2 = tgraph.sqDistBegin(i);
     for (int a = 0; a < deg; ++a) {
       const Eigen::Vector3d nq = normals.col(nb[a]).cast<double>();
       if (!nq.allFinite() || nq.dot(np) <= 0.0) continue;  // other side of a thin sheet
@@ -130,11 +158,11 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
 
   // Stage 2: the derivative tensor from differences of the fitted tensors.
   NeighborGraph wide;
-  const NeighborGraph* dg = &graph;
+  const NeighborGraph* dg = &tgraph;
   int max_degree = 0;
-  for (int i = 0; i < n; ++i) max_degree = std::max(max_degree, graph.degree(i));
-  if (params.derivative_neighbors > max_degree) {
-    wide = buildNeighborGraph(points, NeighborhoodParams::knn(params.derivative_neighbors), nt);
+  for (int i = 0; i < n; ++i) max_degree = std::max(max_degree, tgraph.degree(i));
+  if (derivative_neighbors > max_degree) {
+    wide = buildNeighborGraph(points, NeighborhoodParams::knn(derivative_neighbors), nt);
     dg = &wide;
   }
 #pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
@@ -147,7 +175,7 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
     basis << e1, e2;
     const Eigen::Matrix2d iip = basis.transpose() * tensor[i] * basis;
     const Eigen::Vector3d p = points.col(i).cast<double>();
-    const int deg = params.derivative_neighbors > 0 ? std::min(params.derivative_neighbors, dg->degree(i)) : dg->degree(i);
+    const int deg = derivative_neighbors > 0 ? std::min(derivative_neighbors, dg->degree(i)) : dg->degree(i);
     const double r2 = farthestSq(*dg, i, deg);
     Eigen::Matrix4d ata = Eigen::Matrix4d::Zero();
     Eigen::Vector4d atb = Eigen::Vector4d::Zero();

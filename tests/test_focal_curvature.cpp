@@ -259,3 +259,20 @@ TEST(FocalCurvature, DISABLED_MatrixFreeStudy) {
   print("assembled", run(ce, p));
   print("  monge patch", run(cm, p, 0.1));
 }
+
+TEST(FocalCurvature, DISABLED_NoiseStudy) {
+  const auto ell = crest::makeEllipsoid();
+  for (double noise : {0.0, 0.2}) {
+    for (int k : {20, 40, 80}) {
+      Cloud c = makeCloud(*ell, 20000, noise);
+      c.graph = crest::buildNeighborGraph(c.samples.points, crest::NeighborhoodParams::knn(k), 1);
+      for (double w : {0.8, 1.5, 2.5}) {
+        crest::FocalParams p;
+        p.laplacian.kernel_width = w;
+        char name[80];
+        std::snprintf(name, sizeof name, "noise %.1f k %d width %.1f", noise, k, w);
+        print(name, run(c, p));
+      }
+    }
+  }
+}

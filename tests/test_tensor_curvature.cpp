@@ -178,3 +178,40 @@ TEST(TensorCurvature, NonFinitePointsAreMarked) {
   EXPECT_TRUE(std::isnan(f.k_max[7]));
   EXPECT_EQ(f.countValid(), 1999);
 }
+
+// Under noise the normal-difference stage is the weak point: wider graphs for everything.
+TEST(TensorCurvature, DISABLED_NoiseStudy) {
+  const auto ell = crest::makeEllipsoid();
+  const auto monge = crest::makeSurface("monge_patch");
+  for (double noise : {0.0, 0.2}) {
+    for (int k : {20, 40, 60, 90}) {
+      for (const auto* s : {ell.get(), monge.get()}) {
+        Cloud c = makeCloud(*s, 20000, noise);
+        c.graph = crest::buildNeighborGraph(c.samples.points, crest::NeighborhoodParams::knn(k), 1);
+        for (int deg : {2, 3}) {
+          crest::TensorParams p;
+          p.normal_degree = deg;
+          p.derivative_neighbors = std::max(60, k);
+          char name[80];
+          std::snprintf(name, sizeof name, "%s noise %.1f k %d deg %d", s == ell.get() ? "ell" : "monge", noise, k, deg);
+          print(name, run(c, p, s == ell.get() ? 0.0 : 0.1));
+        }
+      }
+    }
+  }
+}
+
+// 0.2-spacing noise along the normal: the residual-based switch widens the neighbourhoods
+// (measured k rel L2 0.66 without it, 0.063 with 90 neighbours; Monge patch 1.84 -> 0.12).
+TEST(TensorCurvature, NoisyEllipsoidSwitchesToWideNeighborhoods) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud c = makeCloud(*ell, 20000, 0.2);
+  const auto e = run(c, {});
+  print("noisy ellipsoid 20k", e);
+  EXPECT_LT(e.k_l2, 0.07);
+  crest::TensorParams off;
+  off.noise_threshold = 0;
+  const auto e0 = run(c, off);
+  print("noisy ellipsoid, no switch", e0);
+  EXPECT_GT(e0.k_l2, 0.3);
+}

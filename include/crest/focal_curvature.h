@@ -90,10 +90,12 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& points, const Neig
                                       const Eigen::Matrix3Xf& normal_guess, const FocalParams& params = {},
                                       int threads = 0, const ProgressCallback& progress = {});
 
-/// The normals the estimators project on: a jet fit of the given degree at each point (no IRLS, no
-/// adaptive scale) over the graph neighbourhood, oriented like `normal_guess`; points whose fit
-/// fails keep their guess.
+/// The normals the estimators project on: a least-squares height polynomial of the given degree
+/// at each point (no IRLS, no adaptive scale; the normal of a plain osculating jet) over the graph neighbourhood, oriented like `normal_guess`; points whose fit
+/// fails keep their guess. `residual` (optional, size N): RMS height residual of each fit
+/// (length; NaN where it failed) - a per-point noise estimate.
 Eigen::Matrix3Xf pointwiseNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                  const Eigen::Matrix3Xf& normal_guess, int degree = 2, int threads = 0);
+                                  const Eigen::Matrix3Xf& normal_guess, int degree = 2, int threads = 0,
+                                  Eigen::VectorXf* residual = nullptr);
 
 }  // namespace crest

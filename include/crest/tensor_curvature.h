@@ -48,6 +48,16 @@ struct TensorParams {
   /// 0 = uniform weights. 1.0 measured better than uniform on clean data (ellipsoid k rel L2
   /// 0.0173 vs 0.0197), 3 % worse at 0.2-spacing noise.
   double weight_sigma = 1.0;
+  /// Noise adaptation. eta = median over the points of the normal fit's RMS residual divided by
+  /// twice the mean nearest-neighbour distance (about sigma / mean spacing for noise along the
+  /// normal). If eta > noise_threshold, the normals and both stages use a kNN graph of
+  /// noisy_neighbors points instead (derivative stage: the larger of it and
+  /// derivative_neighbors). Measured (20k points, 0.2-spacing noise, degree-2 normals): ellipsoid
+  /// k rel L2 0.66 / 0.17 / 0.093 / 0.063 with 20 / 40 / 60 / 90 neighbours, Monge patch
+  /// 1.84 / 0.47 / 0.24 / 0.12; clean data would lose accuracy (ellipsoid 0.017 -> 0.042 at 90),
+  /// hence the switch. 0 disables.
+  double noise_threshold = 0.05;
+  int noisy_neighbors = 90;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };

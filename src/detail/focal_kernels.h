@@ -64,8 +64,9 @@ namespace detail {
 /// normal-equation solve here is several times cheaper than the full jet machinery.
 /// `nb` gives `count` neighbour indices into `points`. Returns false (normal untouched) if fewer
 /// samples than coefficients or the system is singular.
+/// `residual` (optional): RMS height residual of the last fit, in length units.
 inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, const int* nb, int count,
-                      const Eigen::Vector3d& guess, int degree, Eigen::Vector3d& normal) {
+                      const Eigen::Vector3d& guess, int degree, Eigen::Vector3d& normal, double* residual = nullptr) {
   using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 15, 15>;
   using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 15, 1>;
   const int terms = (degree + 1) * (degree + 2) / 2;
@@ -81,6 +82,7 @@ inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, 
     Mat ata = Mat::Zero(terms, terms);
     Vec atb = Vec::Zero(terms);
     Vec row(terms);
+    double zz = 0.0;
     for (int a = 0; a < count; ++a) {
       const Eigen::Vector3d d = (points.col(nb[a]).cast<double>() - p) * inv_r;
       const double x = d.dot(e1), y = d.dot(e2), z = d.dot(n);
@@ -94,6 +96,7 @@ inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, 
         for (int j = 0; j <= k; ++j) row[t++] = xp[k - j] * yp[j];
       ata.noalias() += row * row.transpose();
       atb.noalias() += z * row;
+      zz += z * z;
     }
     // p itself is a sample too (z = 0 at the origin).
     ata(0, 0) += 1.0;
@@ -101,6 +104,8 @@ inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, 
     if (ldlt.info() != Eigen::Success) return false;
     const Vec c = ldlt.solve(atb);
     if (!c.allFinite()) return false;
+    // Least squares: sum of squared residuals = z.z - c . A^T z (scaled units).
+    if (residual) *residual = std::sqrt(std::max(0.0, zz - c.dot(atb)) / (count + 1)) / inv_r;
     // Height z = c0 + c1 x + c2 y + ...: normal (-c1, -c2, 1) at the origin (scaling cancels).
     const Eigen::Vector3d m = (n - c[1] * e1 - c[2] * e2).normalized();
     if (!m.allFinite()) return false;
