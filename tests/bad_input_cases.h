@@ -17,7 +17,7 @@ namespace crest_test {
 
 /// A file every reader must refuse with InputError "<path>: <problem>" (CLI: exit 2).
 struct BadCase {
-  enum class Kind { File, Missing, Folder };
+  enum class Kind { File, Missing, Folder, Fifo };
   std::string name;    ///< test name (letters, digits, '_')
   std::string file;    ///< file name inside the scratch folder
   std::string bytes;   ///< content (Kind::File)
@@ -114,6 +114,8 @@ inline std::vector<BadCase> badInputCases() {
       // -- the file itself
       {"MissingFile", "missing.ply", "", "no such file", BadCase::Kind::Missing},
       {"Directory", "folder.ply", "", "is a folder", BadCase::Kind::Folder},
+      {"NamedPipe", "pipe.xyz", "", "is not a regular file", BadCase::Kind::Fifo},  // must not block
+      {"SpacesInTheName", "my bad cloud.xyz", "0 0 0\n1 one 1\n", "unparsable number"},
       {"EmptyPly", "empty.ply", "", "empty file"},
       {"EmptyPcd", "empty.pcd", "", "empty file"},
       {"EmptyXyz", "empty.xyz", "", "empty file"},
@@ -265,6 +267,10 @@ inline std::string materialize(const std::string& dir, const std::string& file, 
   if (kind == BadCase::Kind::Missing) return path;
   if (kind == BadCase::Kind::Folder) {
     ::mkdir(path.c_str(), 0755);
+    return path;
+  }
+  if (kind == BadCase::Kind::Fifo) {
+    ::mkfifo(path.c_str(), 0644);
     return path;
   }
   std::ofstream f(path, std::ios::binary | std::ios::trunc);
