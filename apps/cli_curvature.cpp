@@ -10,9 +10,9 @@ std::vector<Option> estimateOptions() {
   return {
       {"knn", 'k', "N", std::to_string(d.neighborhood.k), "neighbours per point (kNN graph; depth images: at most N\nfrom the pixel window)"},
       {"radius", 0, "R", "", "radius graph instead of kNN: neighbours within R (input units)"},
-      {"method", 0, "jet|tensor|focal", toString(d.method), "curvature estimator"},
-      {"degree", 0, "D", std::to_string(d.jet.degree), "jet degree 2, 3 or 4 (2 gives no extremalities)"},
-      {"robust", 0, "none|huber|tukey|welsch", toString(d.jet.robust), "M-estimator of the robust jet fit"},
+      {"method", 0, "jet|tensor|focal", toString(d.method), "curvature estimator: jet (most accurate), tensor, focal\n(fastest); README: choosing an estimator"},
+      {"degree", 0, "D", std::to_string(d.jet.degree), "jet degree 2, 3 or 4 (2 gives no extremalities; jet only)"},
+      {"robust", 0, "none|huber|tukey|welsch", toString(d.jet.robust), "M-estimator of the robust jet fit (jet only)"},
   };
 }
 
@@ -25,6 +25,9 @@ CurvatureParams curvatureParams(const Args& a) {
     p.neighborhood = NeighborhoodParams::knn(static_cast<int>(a.integer("knn", p.neighborhood.k, 3, 10000)));
   }
   p.method = curvatureMethodFromString(a.choice("method", toString(p.method), {"jet", "tensor", "focal"}).c_str());
+  for (const char* jet_only : {"degree", "robust"})
+    if (a.has(jet_only) && p.method != CurvatureMethod::Jet)
+      throw UsageError(std::string("--") + jet_only + " applies to --method jet only");
   p.jet.degree = static_cast<int>(a.integer("degree", p.jet.degree, 2, 4));
   p.jet.robust = robustLossFromString(
       a.choice("robust", toString(p.jet.robust), {"none", "huber", "tukey", "welsch"}).c_str());
@@ -58,8 +61,22 @@ void describe(const CurvatureParams& p, Json& j) {
     j.value("k", p.neighborhood.k);
   else
     j.value("radius", static_cast<double>(p.neighborhood.radius));
-  j.value("jet_degree", p.jet.degree).value("jet_robust", toString(p.jet.robust));
-  j.value("jet_adaptive_scale", p.jet.adaptive_scale);
+  switch (p.method) {
+    case CurvatureMethod::Jet:
+      j.value("jet_degree", p.jet.degree).value("jet_robust", toString(p.jet.robust));
+      j.value("jet_adaptive_scale", p.jet.adaptive_scale);
+      break;
+    case CurvatureMethod::Tensor:
+      j.value("tensor_refine_normals", p.tensor.refine_normals).value("tensor_normal_degree", p.tensor.normal_degree);
+      j.value("tensor_neighbors", p.tensor.tensor_neighbors);
+      j.value("tensor_derivative_neighbors", p.tensor.derivative_neighbors);
+      j.value("tensor_weight_sigma", p.tensor.weight_sigma);
+      break;
+    case CurvatureMethod::Focal:
+      j.value("focal_matrix_free", p.focal.matrix_free).value("focal_refine_normals", p.focal.refine_normals);
+      if (p.focal.matrix_free) j.value("focal_matrix_free_support", p.focal.matrix_free_support);
+      break;
+  }
   j.value("threads", p.threads);
 }
 

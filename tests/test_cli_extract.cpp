@@ -112,6 +112,7 @@ TEST(CliExtract, BadOptionsAndValuesAreUsageErrorsSayingWhatWasExpected) {
       {"--region-top 2", "--region-top: expected a number in ["},
       {"--method magic", "--method: expected jet, tensor or focal, got 'magic'"},
       {"-k 2", "--knn: expected an integer in [3,"},
+      {"--method focal --degree 3", "--degree applies to --method jet only"},
       {"--report r.txt", "--report: expected a file ending in .json"},
       {"--render r.jpg", "--render: expected a file ending in .png"},
       {"--points-out p.stl", "--points-out: expected a file ending in .ply, .pcd"},
@@ -313,6 +314,15 @@ TEST(CliExtract, OtherMethodsRunOrAreRefusedClearly) {
     const auto r = runCrest("extract " + ellipsoid() + " -o " + out + " --ascii -q --method " + m);
     if (r.code == 0) {
       EXPECT_EQ(readLinesPly(out).vertex_props.size(), 6u) << m;
+      const std::string rep = tmpPath(std::string("extract_") + m + ".json");
+      ASSERT_EQ(runCrest("extract " + ellipsoid() + " -o " + out + " -q --method " + m + " --report " + rep).code, 0);
+      const std::string j = slurp(rep);
+      EXPECT_NE(j.find(std::string("\"method\": \"") + m + "\""), std::string::npos) << j;
+      EXPECT_NE(j.find(std::string("\"") + m + "_refine_normals\""), std::string::npos) << j;
+      EXPECT_EQ(j.find("jet_degree"), std::string::npos) << "jet parameters reported for " << m;
+      // The rim is found by every estimator: ridges only, about the exact length 7.933.
+      EXPECT_EQ(jsonNumber(j, "valley_lines"), 0.0) << m;
+      EXPECT_NEAR(jsonNumber(j, "ridge_length"), 7.9327, 0.25) << m;
     } else {
       EXPECT_EQ(r.code, 1) << m << ": " << r.err;
       EXPECT_NE(r.err.find(std::string("--method ") + m + ": this estimator is not available"), std::string::npos)
