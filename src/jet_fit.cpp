@@ -40,6 +40,7 @@ void JetParams::validate() const {
   if (!(tolerance > 0.0)) throw std::invalid_argument("JetParams.tolerance must be > 0");
   if (!(scale_floor >= 0.0)) throw std::invalid_argument("JetParams.scale_floor must be >= 0");
   if (jet_neighbors < 0) throw std::invalid_argument("JetParams.jet_neighbors must be >= 0");
+  if (noisy_neighbors < 1) throw std::invalid_argument("JetParams.noisy_neighbors must be >= 1");
   if (max_neighbors < 1) throw std::invalid_argument("JetParams.max_neighbors must be >= 1");
   if (!(noise_threshold > 0.0)) throw std::invalid_argument("JetParams.noise_threshold must be > 0");
   if (!(noise_exponent >= 0.0)) throw std::invalid_argument("JetParams.noise_exponent must be >= 0");
@@ -309,7 +310,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     const double noise = vals[m / 2];
     if (noise <= params.noise_threshold) return;
     const double grow = std::pow(noise / params.noise_threshold, params.noise_exponent);
-    const int K = std::min(params.max_neighbors, static_cast<int>(std::lround(params.jet_neighbors * grow)));
+    const int K = std::min(params.max_neighbors,
+                           std::max(params.jet_neighbors, static_cast<int>(std::lround(params.noisy_neighbors * grow))));
     const int Ke = std::min(params.max_neighbors, 2 * K);
     if (f.load(i, std::max(K, Ke), params) != EstimateQuality::Ok) return;
     JetParams pk = params;

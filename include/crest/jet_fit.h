@@ -62,18 +62,26 @@ struct JetParams {
   /// side of a thin sheet, or a badly oriented outlier). Needs neighbour normals.
   bool adjacent_normal_filter = true;
   /// Samples of the per-point jet: p and its jet_neighbors nearest (gathered through the graph
-  /// rings when the graph has fewer; 0 = the graph's own neighbourhood). 30 with degree 4:
-  /// the smallest size at which a quartic is well determined (15 unknowns, 2x surplus).
-  int jet_neighbors = 30;
-  /// Per-point scale: where the jet residual (robust scale, in units of the local sample
-  /// spacing, median over the graph neighbours) exceeds noise_threshold, k and t are refitted on
-  /// jet_neighbors * (residual / noise_threshold)^noise_exponent samples (at most max_neighbors) with degree
-  /// min(degree, noisy_degree), and e on twice as many. Clean data keep the first jet. Off:
-  /// the first jet everywhere.
+  /// rings when the graph has fewer; 0 = the graph's own neighbourhood). 26 with degree 4: the
+  /// smallest size at which the quartic (15 unknowns) is well determined; measured on the clean
+  /// analytic surfaces (tests/test_jet_accuracy), 26 beats 30 and 33 on both k and |e| (bias
+  /// grows with the radius), and below 24 samples degree 4 falls back to 3.
+  int jet_neighbors = 26;
+  /// Per-point scale. eta = the jet's robust residual scale in units of the local sample spacing,
+  /// median over the point and its graph neighbours. Clean data: eta < noise_threshold, the
+  /// first jet is kept (k, t, e exact to O(r^3) / O(r^2)). Noisy data: k and t are refitted with
+  /// degree min(degree, noisy_degree) on K = noisy_neighbors * (eta / noise_threshold)^
+  /// noise_exponent samples (at least jet_neighbors, at most max_neighbors), and e, which is a
+  /// derivative more, on 2K. The curvature noise of a fit of radius r falls like
+  /// sigma * spacing / r^3, its bias rises like r^2: the exponent 1.5 is the measured best of
+  /// 1, 1.5, 2 on the noisy ellipsoid and Monge bumps (0.2 x spacing gives K ~ 240). A threshold
+  /// of 0.02 leaves no clean point refitted and no noisy one unrefitted (0.05 let some noisy
+  /// points through). Off: the first jet everywhere.
   bool adaptive_scale = true;
-  double noise_threshold = 0.05;
+  double noise_threshold = 0.02;
   double noise_exponent = 1.5;
   int noisy_degree = 3;
+  int noisy_neighbors = 8;
   int max_neighbors = 256;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
