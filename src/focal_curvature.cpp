@@ -16,6 +16,10 @@ namespace crest {
 void FocalParams::validate() const {
   laplacian.validate();
   if (lowpass_modes < 0) throw std::invalid_argument("FocalParams.lowpass_modes must be >= 0");
+  if (!(noise_threshold >= 0.0) || !std::isfinite(noise_threshold))
+    throw std::invalid_argument("FocalParams.noise_threshold must be finite and >= 0");
+  if (!(noisy_kernel_width > 0.0) || !std::isfinite(noisy_kernel_width))
+    throw std::invalid_argument("FocalParams.noisy_kernel_width must be a positive finite number");
   if (!(matrix_free_support > 0.0) || !std::isfinite(matrix_free_support))
     throw std::invalid_argument("FocalParams.matrix_free_support must be a positive finite number");
   if (normal_degree < 2 || normal_degree > 4) throw std::invalid_argument("FocalParams.normal_degree must be 2, 3 or 4");
@@ -174,10 +178,32 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
   lp.threads = nt;
 
   if (progress) progress("curvature", 0.0);
-  Eigen::Matrix3Xf points = params.presmooth ? neighbourAverage(input_points, graph, nt) : input_points;
+  // Normals on the raw points first: their fit residuals measure the noise (see FocalParams).
+  bool presmooth = params.presmooth;
+  Eigen::VectorXf residual;
+  const bool detect = params.noise_threshold > 0.0 && !params.matrix_free && params.refine_normals;
+  Eigen::Matrix3Xf normals =
+      params.refine_normals
+          ? pointwiseNormals(input_points, graph, normal_guess, params.normal_degree, nt, detect ? &residual : nullptr)
+          : normal_guess;
+  if (detect) {
+    std::vector<float> r;
+    r.reserve(n);
+    for (int i = 0; i < n; ++i)
+      if (std::isfinite(residual[i])) r.push_back(residual[i]);
+    const double h = graph.meanSpacing();
+    if (!r.empty() && h > 0.0) {
+      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+      if (r[r.size() / 2] / (2.0 * h) > params.noise_threshold) {
+        presmooth = true;
+        lp.kernel_width = std::max(lp.kernel_width, params.noisy_kernel_width);
+      }
+    }
+  }
+  Eigen::Matrix3Xf points = presmooth ? neighbourAverage(input_points, graph, nt) : input_points;
   if (params.lowpass_modes > 0) points = spectralLowpass(points, graph, normal_guess, lp, params.lowpass_modes);
-  const Eigen::Matrix3Xf normals =
-      params.refine_normals ? pointwiseNormals(points, graph, normal_guess, params.normal_degree, nt) : normal_guess;
+  if (params.refine_normals && (presmooth || params.lowpass_modes > 0))
+    normals = pointwiseNormals(points, graph, normal_guess, params.normal_degree, nt);
   if (progress) progress("curvature", 0.3);
 
   Eigen::VectorXd kmax(n), kmin(n), sv, qv;

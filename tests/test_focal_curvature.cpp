@@ -276,3 +276,39 @@ TEST(FocalCurvature, DISABLED_NoiseStudy) {
     }
   }
 }
+
+TEST(FocalCurvature, DISABLED_PresmoothNoiseStudy) {
+  const auto ell = crest::makeEllipsoid();
+  for (double noise : {0.0, 0.2}) {
+    const Cloud c = makeCloud(*ell, 20000, noise);
+    for (bool smooth : {false, true}) {
+      for (double w : {0.8, 1.5, 2.5}) {
+        for (double support : {3.5, 5.0}) {
+          crest::FocalParams p;
+          p.presmooth = smooth;
+          p.laplacian.kernel_width = w;
+          p.laplacian.support = support;
+          char name[80];
+          std::snprintf(name, sizeof name, "noise %.1f smooth %d width %.1f support %.1f", noise, int(smooth), w, support);
+          print(name, run(c, p));
+        }
+      }
+    }
+  }
+}
+
+// 0.2-spacing noise: the residual-based switch turns on pre-smoothing and a 1.5x wider kernel
+// (measured k rel L2 5.62 without it; about 0.40 with it). Still an order of magnitude worse
+// than the tensor or jet estimators on the same cloud (bench_estimators).
+TEST(FocalCurvature, NoisyEllipsoidSwitchesToSmoothing) {
+  const auto ell = crest::makeEllipsoid();
+  const Cloud c = makeCloud(*ell, 20000, 0.2);
+  const auto e = run(c, {});
+  print("noisy ellipsoid 20k", e);
+  EXPECT_LT(e.k_l2, 0.45);
+  crest::FocalParams off;
+  off.noise_threshold = 0;
+  const auto e0 = run(c, off);
+  print("noisy ellipsoid, no switch", e0);
+  EXPECT_GT(e0.k_l2, 3.0);
+}

@@ -78,6 +78,15 @@ struct FocalParams {
   /// Neighbours used for the focal Jacobian: the first `jacobian_neighbors` of the graph
   /// (0 = all). At least 3 same-sign neighbours are needed.
   int jacobian_neighbors = 0;
+  /// Noise adaptation (assembled operator only). eta = median over the points of the RMS residual
+  /// of the pointwise normal fits / (2 x mean nearest-neighbour distance), about sigma / mean
+  /// spacing for noise along the normal. If eta > noise_threshold, presmooth is switched on and
+  /// the kernel widened to noisy_kernel_width. Measured (ellipsoid, 20k points, 0.2-spacing
+  /// noise, support 3.5): k rel L2 5.62 as is, 1.00 smoothed, 0.40 smoothed + width 1.5, 0.24
+  /// smoothed + width 2.5 (but ~300 neighbours per point); on clean data the same settings
+  /// cost 0.025 -> 0.21, hence the switch. 0 disables.
+  double noise_threshold = 0.05;
+  double noisy_kernel_width = 1.5;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
