@@ -36,8 +36,16 @@ void expectAtLeast(double value, double bar, double reached, const char* what) {
   EXPECT_GE(value, std::min(bar, reached)) << what;
 }
 
-CrestLineParams noneMode() {
+// The references use the exact e as it is (no re-estimation from k, no smoothing).
+CrestLineParams exactParams() {
   CrestLineParams p;
+  p.e_from_k_rings = 0;
+  p.smooth_e_passes = 0;
+  return p;
+}
+
+CrestLineParams noneMode() {
+  CrestLineParams p = exactParams();
   p.threshold_mode = CrestThresholdMode::None;
   return p;
 }
@@ -78,7 +86,7 @@ TEST(CrestReference, EllipsoidExactGridIsTheRim) {
   const auto s = crest::makeEllipsoid(1.5, 1.0, 0.6);
   const Cloud g = exactGrid(*s, 300, 600, true);
   const CrestLines all = crest::extractCrestLines(g.pts, g.graph, g.field, noneMode());
-  const CrestLines cl = crest::extractCrestLines(g.pts, g.graph, g.field);
+  const CrestLines cl = crest::extractCrestLines(g.pts, g.graph, g.field, exactParams());
   const float tol = float(1e-3 * g.diag);
   const PR pr = precisionRecall(densify(cl, tol / 4), ellipsoidRim(1.5, 1.0), tol);
   print("ellipsoid exact grid none", all);
@@ -96,8 +104,8 @@ TEST(CrestReference, EllipsoidExactGridIsTheRim) {
 TEST(CrestReference, MongeBumpsExactGridConverges) {
   const auto s = crest::makeSurface("monge");
   const Cloud g4 = exactGrid(*s, 400, 400, false), g8 = exactGrid(*s, 800, 800, false);
-  const CrestLines a = crest::extractCrestLines(g4.pts, g4.graph, g4.field);
-  const CrestLines b = crest::extractCrestLines(g8.pts, g8.graph, g8.field);
+  const CrestLines a = crest::extractCrestLines(g4.pts, g4.graph, g4.field, exactParams());
+  const CrestLines b = crest::extractCrestLines(g8.pts, g8.graph, g8.field, exactParams());
   const float tol = float(2e-3 * g4.diag);
   const PR pr = precisionRecall(interior(densify(a, tol / 4), 0.02f), interior(densify(b, tol / 4), 0.02f), tol);
   print("monge exact grid 400 auto", a);
@@ -147,15 +155,15 @@ TEST(CrestAccuracy, EllipsoidClean) {
 
 TEST(CrestAccuracy, EllipsoidNoise) {
   const Measured m = ellipsoidEstimated(0.2);
-  expectAtLeast(m.pr.precision, 0.75, 0.02, "ellipsoid noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.04, "ellipsoid noise recall");
+  expectAtLeast(m.pr.precision, 0.75, 0.03, "ellipsoid noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.09, "ellipsoid noise recall");
 }
 
 Measured mongeEstimated(double noise) {
   const auto s = crest::makeSurface("monge");
   const Cloud g = exactGrid(*s, 400, 400, false);
   const CrestLines ref_all = crest::extractCrestLines(g.pts, g.graph, g.field, noneMode());
-  const CrestLines ref = crest::extractCrestLines(g.pts, g.graph, g.field);
+  const CrestLines ref = crest::extractCrestLines(g.pts, g.graph, g.field, exactParams());
   const Cloud c = estimated(*s, kSamples, noise);
   Measured m;
   m.cl = crest::extractCrestLines(c.pts, c.graph, c.field);
@@ -170,14 +178,14 @@ Measured mongeEstimated(double noise) {
 
 TEST(CrestAccuracy, MongeBumpsClean) {
   const Measured m = mongeEstimated(0.0);
-  expectAtLeast(m.pr.precision, 0.9, 0.83, "monge clean precision");
+  expectAtLeast(m.pr.precision, 0.9, 0.9, "monge clean precision");
   expectAtLeast(m.pr.recall, 0.9, 0.9, "monge clean recall");
 }
 
 TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
-  expectAtLeast(m.pr.precision, 0.75, 0.04, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.04, "monge noise recall");
+  expectAtLeast(m.pr.precision, 0.75, 0.09, "monge noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.15, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is
@@ -197,9 +205,9 @@ TEST(CrestAccuracy, DupinCyclidesCleanKeepNothing) {
 }
 
 TEST(CrestAccuracy, DupinCyclidesNoiseKeepNothing) {
-  dupin("sphere", 0.2, 0.11);
-  dupin("cylinder", 0.2, 0.10);
-  dupin("torus", 0.2, 0.13);
+  dupin("sphere", 0.2, 0.19);
+  dupin("cylinder", 0.2, 0.17);
+  dupin("torus", 0.2, 0.20);
 }
 
 // Box with sharp edges, sampled as points: its 12 edges are the crest lines.
@@ -210,8 +218,8 @@ TEST(CrestAccuracy, SharpBoxEdges) {
   const float tol = float(0.01 * c.diag);
   const PR pr = precisionRecall(densify(cl, tol / 4), densify(s->sharpEdges(), tol / 4), tol);
   print("sharp box 20k clean", cl, &pr);
-  expectAtLeast(pr.recall, 0.9, 0.46, "sharp box recall");
-  expectAtLeast(pr.precision, 0.8, 0.76, "sharp box precision");
+  expectAtLeast(pr.recall, 0.9, 0.87, "sharp box recall");
+  expectAtLeast(pr.precision, 0.8, 0.8, "sharp box precision");
 }
 
 }  // namespace

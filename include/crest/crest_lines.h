@@ -50,8 +50,11 @@ struct CrestLineParams {
   float min_edge_cos = 0.2f;    ///< skip edges with |cos(edge, t_p)| below this (nearly orthogonal to t)
   float umbilic_ratio = 0.1f;   ///< skip ends with |k_max - k_min| < ratio (|k_max| + |k_min|):
                                 ///< near umbilics t and e are undefined
-  int smooth_e_passes = 2;      ///< passes of direction-aligned neighbour averaging of e before the
-                                ///< zero crossings (Hildebrandt et al. 2005; 0 = off)
+  int e_from_k_rings = 2;       ///< > 0: e re-estimated as the least-squares gradient of k along t
+                                ///< over this many graph rings (steadier than an estimator's third-
+                                ///< order e at sharp edges and weak crests); 0: the estimator's e
+  int smooth_e_passes = 1;      ///< then passes of direction-aligned neighbour averaging of e before
+                                ///< the zero crossings (Hildebrandt et al. 2005; 0 = off)
   float merge_fraction = 0.5f;  ///< merge crossings of one type closer than this x spacing (0 = off)
   float suppress_radius = 3.0f; ///< of parallel crest points of one type side by side across the
                                 ///< crest within this x spacing, only the largest |k| is kept (0 = off)
