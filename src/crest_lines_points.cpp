@@ -49,10 +49,10 @@ Eigen::Vector3f aligned(const Eigen::Vector3f& a, const Eigen::Vector3f& b) { re
 
 // e re-estimated from k: per point, the least-squares plane k(q) ~ k0 + g . (q - p) over the
 // n-ring graph neighbourhood in the tangent frame (t_max, t_min), then e_max = g . t_max for
-// k_max and e_min = g . t_min for k_min. A jet's cubic coefficient is a third derivative of the
-// positions; this is a first derivative of the (already second-order) k, which is much
-// steadier across sharp edges and on weak crests. Measured on 20,000 samples (clean, default
-// jets): Monge bumps precision 0.84 -> 0.94, sharp box edge recall 0.48 -> 0.88.
+// k_max and e_min = g . t_min for k_min: a first derivative of k instead of an estimator's own
+// third-order e. Off by default: it helped the earlier jets (20k clean Monge bumps precision
+// 0.84 -> 0.94, sharp box recall 0.48 -> 0.88), but with the current jet defaults the jets' own
+// e is better (sharp box recall 0.82 with it, 0.91 without).
 void extremalitiesFromCurvature(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, CurvatureField& f,
                                 int rings, int threads) {
   const int n = f.size();

@@ -81,6 +81,7 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
       g.swap(next);
     }
     if (K > 0) var += (g - prev_level).cwiseAbs();
+    if (K == 0 && params.saliency_smoothed_curv) c = g;
     prev_level = g;
   }
   for (int i = 0; i < n; ++i)

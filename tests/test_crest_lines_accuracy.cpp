@@ -155,8 +155,8 @@ TEST(CrestAccuracy, EllipsoidClean) {
 
 TEST(CrestAccuracy, EllipsoidNoise) {
   const Measured m = ellipsoidEstimated(0.2);
-  expectAtLeast(m.pr.precision, 0.75, 0.03, "ellipsoid noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.09, "ellipsoid noise recall");
+  expectAtLeast(m.pr.precision, 0.75, 0.75, "ellipsoid noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.75, "ellipsoid noise recall");
 }
 
 Measured mongeEstimated(double noise) {
@@ -178,14 +178,14 @@ Measured mongeEstimated(double noise) {
 
 TEST(CrestAccuracy, MongeBumpsClean) {
   const Measured m = mongeEstimated(0.0);
-  expectAtLeast(m.pr.precision, 0.9, 0.9, "monge clean precision");
+  expectAtLeast(m.pr.precision, 0.9, 0.85, "monge clean precision");
   expectAtLeast(m.pr.recall, 0.9, 0.9, "monge clean recall");
 }
 
 TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
-  expectAtLeast(m.pr.precision, 0.75, 0.09, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.15, "monge noise recall");
+  expectAtLeast(m.pr.precision, 0.75, 0.30, "monge noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.50, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is
@@ -205,9 +205,9 @@ TEST(CrestAccuracy, DupinCyclidesCleanKeepNothing) {
 }
 
 TEST(CrestAccuracy, DupinCyclidesNoiseKeepNothing) {
-  dupin("sphere", 0.2, 0.19);
-  dupin("cylinder", 0.2, 0.17);
-  dupin("torus", 0.2, 0.20);
+  dupin("sphere", 0.2, 0.43);
+  dupin("cylinder", 0.2, 0.30);
+  dupin("torus", 0.2, 0.18);
 }
 
 // Box with sharp edges, sampled as points: its 12 edges are the crest lines.
@@ -218,7 +218,7 @@ TEST(CrestAccuracy, SharpBoxEdges) {
   const float tol = float(0.01 * c.diag);
   const PR pr = precisionRecall(densify(cl, tol / 4), densify(s->sharpEdges(), tol / 4), tol);
   print("sharp box 20k clean", cl, &pr);
-  expectAtLeast(pr.recall, 0.9, 0.87, "sharp box recall");
+  expectAtLeast(pr.recall, 0.9, 0.9, "sharp box recall");
   expectAtLeast(pr.precision, 0.8, 0.8, "sharp box precision");
 }
 

@@ -50,11 +50,13 @@ struct CrestLineParams {
   float min_edge_cos = 0.2f;    ///< skip edges with |cos(edge, t_p)| below this (nearly orthogonal to t)
   float umbilic_ratio = 0.1f;   ///< skip ends with |k_max - k_min| < ratio (|k_max| + |k_min|):
                                 ///< near umbilics t and e are undefined
-  int e_from_k_rings = 2;       ///< > 0: e re-estimated as the least-squares gradient of k along t
-                                ///< over this many graph rings (steadier than an estimator's third-
-                                ///< order e at sharp edges and weak crests); 0: the estimator's e
-  int smooth_e_passes = 1;      ///< then passes of direction-aligned neighbour averaging of e before
-                                ///< the zero crossings (Hildebrandt et al. 2005; 0 = off)
+  int e_from_k_rings = 0;       ///< > 0: e re-estimated as the least-squares gradient of k along t
+                                ///< over this many graph rings (for estimators whose e is poor);
+                                ///< 0: the estimator's e (default)
+  int smooth_e_passes = 0;      ///< passes of direction-aligned neighbour averaging of e before the
+                                ///< zero crossings (Hildebrandt et al. 2005). Off: one pass lifts
+                                ///< smooth-surface precision but blurs the narrow e sign change at
+                                ///< sharp edges (20k sharp box edge recall 0.91 -> 0.68)
   float merge_fraction = 0.5f;  ///< merge crossings of one type closer than this x spacing (0 = off)
   float suppress_radius = 3.0f; ///< of parallel crest points of one type side by side across the
                                 ///< crest within this x spacing, only the largest |k| is kept (0 = off)
@@ -80,6 +82,8 @@ struct CrestLineParams {
   float saliency_var_weight = 0.6f;
   int saliency_scales = 3;           ///< Var sums |G(K+1) - G(K)| for K = 1..scales (3 or 4)
   float saliency_lambda = 2.0f;      ///< Gaussian sigma at scale K is K lambda x mean spacing
+  bool saliency_smoothed_curv = true; ///< Curv = G(1) (the finest Gaussian average), not the raw max |k|:
+                                     ///< single noisy estimates do not make a point salient
   float knee_slope_ratio = 1.3f;     ///< knee: first slope ratio above this in the upper half
   float knee_min_slope = 1.0f;       ///< and a slope of at least this (S units per unit rank);
                                      ///< no such knee: nothing is salient
