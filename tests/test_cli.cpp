@@ -190,9 +190,16 @@ AsciiPly readAsciiPly(const std::string& path) {
   return p;
 }
 
-TEST(CliCurvature, ExactPropertyNamesIndexAlignedNaNForFailures) {
+// Every estimator writes the same fields, index-aligned, with the same signs (issues 3 and 4).
+class CliCurvatureMethod : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(CliCurvatureMethod, ExactPropertyNamesIndexAlignedNaNForFailures) {
+  const std::string method = GetParam();
+  // Measured max |k - 0.5| on this sphere: jet 0.0014, tensor 0.0021, focal 0.025.
+  const double tol = method == "focal" ? 0.1 : 0.05;
   // A sphere of radius 2 with one NaN point in the middle: k = +1/2 (outward, convex positive).
-  const std::string gen = tmpPath("curv_sphere.xyz"), in = tmpPath("curv_in.xyz"), out = tmpPath("curv_out.ply");
+  const std::string gen = tmpPath("curv_sphere_" + method + ".xyz"), in = tmpPath("curv_in_" + method + ".xyz"),
+                    out = tmpPath("curv_out_" + method + ".ply");
   ASSERT_EQ(runCrest("generate --surface sphere --count 2000 --seed 9 --fields points -q -o " + gen).code, 0);
   std::istringstream g(crest_test::slurp(gen));
   std::ostringstream o;
@@ -206,7 +213,7 @@ TEST(CliCurvature, ExactPropertyNamesIndexAlignedNaNForFailures) {
     o << 2 * x << " " << 2 * y << " " << 2 * z << "\n";
   }
   writeFile(in, o.str());
-  const auto r = runCrest("curvature " + in + " -o " + out + " --ascii -q");
+  const auto r = runCrest("curvature " + in + " -o " + out + " --method " + method + " --ascii -q");
   ASSERT_EQ(r.code, 0) << r.err;
   const AsciiPly p = readAsciiPly(out);
   const std::vector<std::string> expected = {"x", "y", "z", "nx", "ny", "nz", "k_max", "k_min", "tmax_x", "tmax_y",
@@ -225,12 +232,14 @@ TEST(CliCurvature, ExactPropertyNamesIndexAlignedNaNForFailures) {
     EXPECT_NEAR(std::sqrt(x * x + y * y + z * z), 2.0, 1e-4) << "row " << i << " is not input point " << i;
     if (std::isnan(p.rows[i][6])) continue;
     ++ok;
-    EXPECT_NEAR(p.rows[i][6], 0.5, 0.05);
-    EXPECT_NEAR(p.rows[i][7], 0.5, 0.05);
+    EXPECT_NEAR(p.rows[i][6], 0.5, tol) << method << " row " << i;
+    EXPECT_NEAR(p.rows[i][7], 0.5, tol) << method << " row " << i;
     EXPECT_GT(p.rows[i][3] * x + p.rows[i][4] * y + p.rows[i][5] * z, 0.0) << "normal not outward";
   }
-  EXPECT_GE(ok, 1990);
+  EXPECT_GE(ok, 1990) << method;
 }
+
+INSTANTIATE_TEST_SUITE_P(Methods, CliCurvatureMethod, ::testing::Values("jet", "tensor", "focal"));
 
 TEST(CliOutput, NeverOverTheInputNeverIntoAMissingFolder) {
   const std::string in = tmpPath("protect_in.xyz");
