@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -237,23 +238,35 @@ void storeFit(CurvatureField& field, int i, const JetCore& jc) {
 }
 
 // Runs body(fitter, i) for every point in chunks, reporting progress between chunks.
+// Points are visited in `order` (a Morton order): on a randomly ordered cloud consecutive
+// points then share their ring neighbourhoods in cache, where the input order makes every
+// neighbour row and coordinate a cache miss. Each point's result depends on that point only,
+// so the order changes no bits.
 template <typename Body>
 void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, const NeighborGraph& graph, int threads,
-                  const ProgressCallback& progress, double f0, double f1, Body&& body) {
+                  const std::vector<int>& order, const ProgressCallback& progress, double f0, double f1,
+                  Body&& body) {
   const int n = static_cast<int>(pts.cols());
   const int nt = threads > 0 ? threads : omp_get_max_threads();
   const int chunk = 1024;
   const int nchunks = (n + chunk - 1) / chunk;
   const int step = std::max(1, nchunks / 50);
+  // One fitter per thread for the whole pass, not per progress step: its ring stamps are an
+  // n-sized array, so building it 50 times per thread cost O(50 n) for nothing. A fitter's
+  // result for a point does not depend on what it fitted before (every buffer entry read is
+  // written first), so this changes no bits.
+  std::vector<std::unique_ptr<PointFitter>> fitters(nt);
   for (int c0 = 0; c0 < nchunks; c0 += step) {
     const int c1 = std::min(nchunks, c0 + step);
 #pragma omp parallel num_threads(nt)
     {
-      PointFitter fitter(pts, normals, graph);
+      std::unique_ptr<PointFitter>& slot = fitters[omp_get_thread_num()];
+      if (!slot) slot = std::make_unique<PointFitter>(pts, normals, graph);
+      PointFitter& fitter = *slot;
 #pragma omp for schedule(dynamic, 1)
       for (int c = c0; c < c1; ++c) {
         const int i1 = std::min(n, (c + 1) * chunk);
-        for (int i = c * chunk; i < i1; ++i) body(fitter, i);
+        for (int pos = c * chunk; pos < i1; ++pos) body(fitter, order[pos]);
       }
     }
     if (progress) progress("curvature", f0 + (f1 - f0) * double(c1) / double(nchunks));
@@ -276,8 +289,9 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // Stage 1: a robust jet of the requested degree per point on its jet_neighbors nearest samples.
   // Its residual, in units of the local sample spacing, says how noisy the neighbourhood is.
   std::vector<float> eta(n, std::numeric_limits<float>::quiet_NaN());
+  const std::vector<int> order = mortonOrder(points);
   const double f1 = params.adaptive_scale ? 0.5 : 1.0;
-  forEachPoint(points, normal_guess, graph, threads, progress, 0.0, f1, [&](PointFitter& f, int i) {
+  forEachPoint(points, normal_guess, graph, threads, order, progress, 0.0, f1, [&](PointFitter& f, int i) {
     const EstimateQuality q = f.load(i, params.jet_neighbors, params);
     if (q != EstimateQuality::Ok) {
       field.invalidate(i, q);
@@ -296,7 +310,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // curvature noise of a fit of radius r falls like sigma * spacing / r^3) with a lower degree
   // (less variance for the same radius); e, which is a derivative more, gets the largest one.
   CurvatureField out = field;
-  forEachPoint(points, normal_guess, graph, threads, progress, f1, 1.0, [&](PointFitter& f, int i) {
+  forEachPoint(points, normal_guess, graph, threads, order, progress, f1, 1.0, [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
     // Local noise level: median over the point and its graph neighbours (an outlier's own
     // residual should not decide for its neighbourhood, nor one lucky fit).

@@ -23,8 +23,12 @@ NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGr
   r.normals.setConstant(3, n, nan);
   r.surface_variation.setConstant(n, nan);
   r.valid.assign(n, 0);
+  // Morton order: neighbours of consecutive points share cache lines on a randomly ordered
+  // cloud; each point's result depends on that point only, so no bit changes.
+  const std::vector<int> order = mortonOrder(points);
 #pragma omp parallel for schedule(dynamic, 256) num_threads(threads > 0 ? threads : omp_get_max_threads())
-  for (int i = 0; i < n; ++i) {
+  for (int pos = 0; pos < n; ++pos) {
+    const int i = order[pos];
     if (graph.degree(i) < min_neighbors || !points.col(i).allFinite()) continue;
     // Centred in double around p itself: float covariances of far-from-origin scans lose digits.
     const Eigen::Vector3d p = points.col(i).cast<double>();
@@ -75,8 +79,14 @@ namespace {
 // nearly parallel normals first, so a flip decision is never taken across a sharp edge when a
 // smooth path exists. Each reached point takes the sign of the point it is reached from.
 // `done` marks oriented (or excluded) points; the reached points are appended to `reached`.
+// Speed: a candidate edge is pushed only if it beats the best one already queued for its node
+// (`best`, (weight, parent) as the heap orders them). A dominated item could only ever pop after
+// its node is done and be skipped, so the pops that orient are exactly those of the plain lazy
+// Prim, in the same order (the heap order is total), while the heap holds a few items per node
+// instead of one per edge.
 void propagateOrientation(const NeighborGraph& sym, const std::vector<int>& seeds, std::vector<char>& done,
-                          Eigen::Matrix3Xf& normals, std::vector<int>& reached) {
+                          Eigen::Matrix3Xf& normals, std::vector<int>& reached,
+                          std::vector<std::pair<float, int>>& best) {
   using Item = std::pair<float, std::pair<int, int>>;  // weight, (node, parent)
   std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
   for (int s : seeds) heap.push({0.0f, {s, -1}});
@@ -89,9 +99,17 @@ void propagateOrientation(const NeighborGraph& sym, const std::vector<int>& seed
     if (parent >= 0 && normals.col(v).dot(normals.col(parent)) < 0.0f) normals.col(v) *= -1.0f;
     reached.push_back(v);
     for (const int* j = sym.begin(v); j != sym.end(v); ++j)
-      if (!done[*j] && normals.col(*j).allFinite())
-        heap.push({1.0f - std::abs(normals.col(v).dot(normals.col(*j))), {*j, v}});
+      if (!done[*j] && normals.col(*j).allFinite()) {
+        const std::pair<float, int> cand(1.0f - std::abs(normals.col(v).dot(normals.col(*j))), v);
+        if (!(cand < best[*j])) continue;
+        best[*j] = cand;
+        heap.push({cand.first, {*j, v}});
+      }
   }
+}
+
+std::vector<std::pair<float, int>> unqueued(int n) {
+  return std::vector<std::pair<float, int>>(n, {std::numeric_limits<float>::infinity(), -1});
 }
 
 // Points not marked `oriented` (and with a normal) take their sign by propagation from the
@@ -105,7 +123,8 @@ void propagateFromOriented(const NeighborGraph& graph, const std::vector<char>& 
     if (!normals.col(i).allFinite() || oriented[i]) done[i] = 1;
     if (normals.col(i).allFinite() && oriented[i]) seeds.push_back(i);
   }
-  propagateOrientation(sym, seeds, done, normals, reached);
+  std::vector<std::pair<float, int>> best = unqueued(n);
+  propagateOrientation(sym, seeds, done, normals, reached, best);
 }
 
 // The viewpoint rule of estimateNormals. Near the silhouette the line of sight grazes the
@@ -143,11 +162,12 @@ void orientByPropagation(const Eigen::Matrix3Xf& points, const NeighborGraph& gr
   const int n = sym.size();
   std::vector<char> done(n, 0);
   std::vector<int> component;
+  std::vector<std::pair<float, int>> best = unqueued(n);
   for (int seed = 0; seed < n; ++seed) {
     if (done[seed] || !normals.col(seed).allFinite()) continue;
     component.clear();
     done[seed] = 1;
-    propagateOrientation(sym, {seed}, done, normals, component);
+    propagateOrientation(sym, {seed}, done, normals, component, best);
     // Outward for the component: sum of n . (p - c) is 3 x enclosed volume for a closed
     // surface sampled uniformly (divergence theorem), so its sign says in or out; it is a
     // sum over all points, so a few noisy normals cannot decide it.
