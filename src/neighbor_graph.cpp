@@ -230,21 +230,41 @@ NeighborGraph buildOrganizedNeighborGraph(const Eigen::Matrix3Xf& points, int wi
 }
 
 NeighborGraph NeighborGraph::symmetrized() const {
+  // Flat CSR buffers instead of one vector per point (n small allocations and their growth
+  // dominated this on large clouds). Rows get the same entries as before; the per-row sort on
+  // (distance, index) is a total order, so the result does not depend on the fill order.
   const int n = size();
-  std::vector<std::vector<std::pair<float, int>>> lists(n);
+  std::vector<std::int64_t> start(n + 1, 0);
+  for (int i = 0; i < n; ++i) {
+    start[i + 1] += offsets[i + 1] - offsets[i];
+    for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o) ++start[indices[o] + 1];
+  }
+  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
+  std::vector<std::pair<float, int>> buf(start[n]);
+  std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
   for (int i = 0; i < n; ++i)
     for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o) {
-      lists[i].emplace_back(sq_dists[o], indices[o]);
-      lists[indices[o]].emplace_back(sq_dists[o], i);
+      buf[fill[i]++] = {sq_dists[o], indices[o]};
+      buf[fill[indices[o]]++] = {sq_dists[o], i};
     }
+  std::vector<std::int64_t> len(n);
 #pragma omp parallel for schedule(dynamic, 256)
   for (int i = 0; i < n; ++i) {
-    auto& l = lists[i];
-    std::sort(l.begin(), l.end());
-    l.erase(std::unique(l.begin(), l.end(), [](const auto& a, const auto& b) { return a.second == b.second; }),
-            l.end());
+    const auto b = buf.begin() + start[i], e = buf.begin() + start[i + 1];
+    std::sort(b, e);
+    len[i] = std::unique(b, e, [](const auto& x, const auto& y) { return x.second == y.second; }) - b;
   }
-  return fromLists(lists);
+  NeighborGraph g;
+  g.offsets.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + len[i];
+  g.indices.resize(g.offsets.back());
+  g.sq_dists.resize(g.offsets.back());
+  for (int i = 0; i < n; ++i)
+    for (std::int64_t t = 0; t < len[i]; ++t) {
+      g.indices[g.offsets[i] + t] = buf[start[i] + t].second;
+      g.sq_dists[g.offsets[i] + t] = buf[start[i] + t].first;
+    }
+  return g;
 }
 
 double NeighborGraph::meanSpacing() const {

@@ -90,6 +90,7 @@ struct JetWorkspace {
   Eigen::VectorXd z, w, r;     // heights, weights, residuals
   Eigen::VectorXd mask;        // admissibility of each sample (1 or 0), kept across fits
   std::vector<double> tmp;     // median scratch
+  Eigen::VectorXd w0, w_start; // start weights of irlsFit / fitJetCore (no allocation per fit)
 };
 
 struct PolyFit {
@@ -106,7 +107,8 @@ struct PolyFit {
 inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov) {
   PolyFit f;
   const double cst = robustConstant(prm.robust, prm.robust_constant);
-  Eigen::VectorXd w0 = ws.w.head(n);  // mask of admissible samples
+  ws.w0 = ws.w.head(n);  // mask of admissible samples
+  const Eigen::VectorXd& w0 = ws.w0;
   CoeffMat M(m, m);
   CoeffVec b(m), c_old(m);
   c_old.setZero();
@@ -305,7 +307,8 @@ inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, con
     return jc;
   }
   const int m = jetCoeffCount(degree);
-  const Eigen::VectorXd w_start = ws.w.head(n);
+  ws.w_start = ws.w.head(n);
+  const Eigen::VectorXd& w_start = ws.w_start;
   Eigen::Vector3d u, v, nn = n0;
   tangentFrame(nn, u, v);
   buildRows(ws, n, degree, u, v, nn, 1.0 / h);
