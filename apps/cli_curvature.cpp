@@ -203,7 +203,8 @@ const Register kCurvature(Command{
     "INPUT -o OUT [options]",
     "Writes, per input point and in input order, the float properties\n"
     "  x y z nx ny nz k_max k_min tmax_x tmax_y tmax_z tmin_x tmin_y tmin_z e_max e_min\n"
-    "then quality (uchar, 0 = ok) and residual. Points that cannot be estimated hold NaN.\n"
+    "then quality (uchar, 0 = ok) and residual; in .pcd the normals are normal_x normal_y\n"
+    "normal_z (PCL's names). Points that cannot be estimated hold NaN.\n"
     "Outward normals, convex positive (a sphere of radius R has k = +1/R), k_max >= k_min,\n"
     "t_max x t_min = n, e_max = dk_max/ds along t_max (flips with t).",
     curvatureOptions(),

@@ -270,7 +270,8 @@ std::vector<Option> extractOptions() {
                                            "merge with the global lines"});
   o.push_back({"region-top", 0, "F", "0.3", "inside --region, the top fraction by curvature is strong"});
   o.push_back({"points-out", 0, "FILE", "", "also write the per-point fields of 'crest curvature' (.ply,\n"
-                                             ".pcd keeps width x height of depth images, .xyz, .txt, .csv)"});
+                                             ".pcd keeps width x height of depth images and names the\n"
+                                             "normals normal_x normal_y normal_z, .xyz, .txt, .csv)"});
   o.push_back({"report", 0, "FILE.json", "", "JSON report: counts, thresholds chosen, stage times, parameters"});
   o.push_back({"render", 0, "OUT.png", "", "also write a picture: shaded points, ridges red, valleys blue"});
   for (Option v : viewOptions()) o.push_back(v);

@@ -1,5 +1,6 @@
 // PCD reader: ascii, binary and binary_compressed; organized clouds keep WIDTH x HEIGHT and
-// their NaN holes; VIEWPOINT gives the sensor origin.
+// their NaN holes; VIEWPOINT gives the sensor origin; normals from normal_x normal_y normal_z
+// (PCL's names) or nx ny nz.
 //
 // Own header parser and row decoder instead of pcl::PCDReader: PCL 1.13's reader segfaults on
 // empty or garbage PCD files and trusts WIDTH/HEIGHT/POINTS before looking at the file size.
@@ -152,7 +153,10 @@ RawSurface readPcd(const MappedFile& f, const ReadOptions& opts, std::vector<Col
   const int ix[3] = {find("x"), find("y"), find("z")};
   for (int c = 0; c < 3; ++c)
     if (ix[c] < 0) fail(std::string("no '") + "xyz"[c] + "' field");
+  // Normals under PCL's names, else under the PLY names nx ny nz (some tools write those
+  // into PCD files too).
   int in[3] = {find("normal_x"), find("normal_y"), find("normal_z")};
+  if (in[0] < 0 || in[1] < 0 || in[2] < 0) in[0] = find("nx"), in[1] = find("ny"), in[2] = find("nz");
   const bool has_normals = in[0] >= 0 && in[1] >= 0 && in[2] >= 0;
 
   // Fields collected as columns (COUNT 1 only: a multi-valued field has no single column).

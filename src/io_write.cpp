@@ -172,6 +172,21 @@ std::vector<Column> withXyz(const Eigen::Matrix3Xf& xyz, const std::vector<Colum
   return cols;
 }
 
+// PCD columns: normals under PCL's names (normal_x normal_y normal_z, as in pcl::PointNormal) so
+// pcl::io::loadPCDFile fills a PointNormal cloud's normals; PLY and text keep nx ny nz, the PLY
+// convention. Only a complete nx ny nz triple is renamed; every other name is kept.
+std::vector<Column> pcdNames(std::vector<Column> cols) {
+  static const char* const ply[3] = {"nx", "ny", "nz"};
+  static const char* const pcl[3] = {"normal_x", "normal_y", "normal_z"};
+  Column* n[3] = {nullptr, nullptr, nullptr};
+  for (Column& c : cols)
+    for (int k = 0; k < 3; ++k)
+      if (c.name == ply[k]) n[k] = &c;
+  if (n[0] && n[1] && n[2])
+    for (int k = 0; k < 3; ++k) n[k]->name = pcl[k];
+  return cols;
+}
+
 void putPoint(detail::AtomicFile& out, const char* tag, const Eigen::Matrix3Xf& m, Eigen::Index i) {
   out.put(tag);
   for (int c = 0; c < 3; ++c) {
@@ -194,7 +209,7 @@ void writePointFields(const std::string& path, const Eigen::Matrix3Xf& xyz, cons
   if (ext == ".ply") {
     detail::writePlyElements(path, {Element{"vertex", withXyz(xyz, fields)}}, enc, nullptr, {});
   } else if (ext == ".pcd") {
-    writePcd(path, withXyz(xyz, fields), width, height, nullptr);
+    writePcd(path, pcdNames(withXyz(xyz, fields)), width, height, nullptr);
   } else if (ext == ".xyz" || ext == ".txt" || ext == ".csv") {
     writeText(path, withXyz(xyz, fields), ext == ".csv" ? ',' : ' ');
   } else {
@@ -220,8 +235,7 @@ void writeSurface(const std::string& path, const SurfaceData& s, PlyEncoding enc
     return;
   }
   if (ext == ".pcd") {
-    for (auto& c : normals) c.name = "normal_" + c.name.substr(1);
-    writePcd(path, withXyz(s.points, normals), s.width, s.height, s.has_sensor_origin ? &s.sensor_origin : nullptr);
+    writePcd(path, pcdNames(withXyz(s.points, normals)), s.width, s.height, s.has_sensor_origin ? &s.sensor_origin : nullptr);
     return;
   }
   if (ext == ".xyz" || ext == ".txt" || ext == ".csv") {

@@ -241,6 +241,33 @@ TEST_P(CliCurvatureMethod, ExactPropertyNamesIndexAlignedNaNForFailures) {
 
 INSTANTIATE_TEST_SUITE_P(Methods, CliCurvatureMethod, ::testing::Values("jet", "tensor", "focal"));
 
+// A .pcd output names the normals as PCL does (normal_x normal_y normal_z), every other field as
+// in PLY, and crest reads the normals back from it.
+TEST(CliCurvature, PcdOutputUsesPclNormalNames) {
+  const std::string in = tmpPath("curv_pcd_in.xyz"), out = tmpPath("curv_pcd_out.pcd");
+  ASSERT_EQ(runCrest("generate --surface sphere --count 1000 --seed 5 --fields points -q -o " + in).code, 0);
+  const auto r = runCrest("curvature " + in + " -o " + out + " -q");
+  ASSERT_EQ(r.code, 0) << r.err;
+  const std::string pcd = crest_test::slurp(out);
+  EXPECT_NE(pcd.find("\nFIELDS x y z normal_x normal_y normal_z k_max k_min tmax_x tmax_y tmax_z tmin_x tmin_y tmin_z "
+                     "e_max e_min quality residual\n"),
+            std::string::npos)
+      << pcd.substr(0, 200);
+  const crest::SurfaceData s = crest::readSurface(out);
+  ASSERT_EQ(s.points.cols(), 1000);
+  ASSERT_TRUE(s.hasNormals());
+  int outward = 0;
+  for (Eigen::Index i = 0; i < s.points.cols(); ++i) {
+    if (!s.normals.col(i).allFinite()) continue;  // not estimated: NaN, counted as not outward
+    EXPECT_NEAR(s.normals.col(i).norm(), 1.0f, 1e-5f) << i;
+    outward += s.normals.col(i).dot(s.points.col(i)) > 0.99f;  // unit sphere: n = p
+  }
+  EXPECT_GE(outward, 990);
+  const auto info = runCrest("info " + out);
+  ASSERT_EQ(info.code, 0) << info.err;
+  EXPECT_NE(info.out.find("normals:       yes"), std::string::npos) << info.out;
+}
+
 TEST(CliOutput, NeverOverTheInputNeverIntoAMissingFolder) {
   const std::string in = tmpPath("protect_in.xyz");
   std::ostringstream o;

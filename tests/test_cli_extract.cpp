@@ -303,7 +303,8 @@ TEST(CliExtract, RenderDrawsLinesFilesAndColoursPointOutputs) {
   EXPECT_GT(coloured, 2000) << "k_max > 0 everywhere on the ellipsoid: coloured, not grey";
   r = runCrest("render " + pts + " --color nosuch -o " + tmpPath("render_no.png") + " -q");
   EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("available: x, y, z, nx"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("available: x, y, z, normal_x, normal_y, normal_z, k_max"), std::string::npos)
+      << "PCD: normals under PCL's names: " << r.err;
   EXPECT_FALSE(exists(tmpPath("render_no.png")));
 }
 

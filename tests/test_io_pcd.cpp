@@ -2,10 +2,12 @@
 // with NaN holes, VIEWPOINT, our binary writer, and the malformed files of issue 2 item 7.
 #include "test_io_util.h"
 
+#include <pcl/console/print.h>
 #include <pcl/io/pcd_io.h>
 
 #include <cmath>
 #include <limits>
+#include <sstream>
 
 using namespace crest;
 using namespace crest_test;
@@ -169,6 +171,135 @@ TEST(IoPcd, OurWriterRoundTripKeepsWidthHeight) {
   EXPECT_EQ(r.normals(1, 4), 1.0f);
   EXPECT_TRUE(r.has_sensor_origin);
   EXPECT_EQ(r.sensor_origin, Eigen::Vector3f(1, 2, 3));
+}
+
+namespace {
+
+// FIELDS of a PCD file, in order.
+std::vector<std::string> pcdFieldNames(const std::string& path) {
+  const std::string bytes = readFile(path);
+  const auto at = bytes.find("\nFIELDS ");
+  if (at == std::string::npos) return {};
+  std::istringstream line(bytes.substr(at + 8, bytes.find('\n', at + 1) - at - 8));
+  std::vector<std::string> names;
+  for (std::string w; line >> w;) names.push_back(w);
+  return names;
+}
+
+// 6 points (3 x 2 organized) with unit normals whose components are not round numbers.
+Eigen::Matrix3Xf normalPoints() {
+  Eigen::Matrix3Xf p(3, 6);
+  p << 0, 1, 2, 0, 1, 2,  //
+      0, 0, 0, 1, 1, 1,   //
+      5, 5, 5.5f, 5, 5, 6;
+  return p;
+}
+Eigen::Matrix3Xf unitNormals() {
+  Eigen::Matrix3Xf n(3, 6);
+  for (int i = 0; i < 6; ++i) n.col(i) = Eigen::Vector3f(0.1f * float(i) - 0.3f, 1.0f / float(i + 3), -1.0f).normalized();
+  return n;
+}
+std::vector<float> rowOf(const Eigen::Matrix3Xf& m, int r) {
+  std::vector<float> v(static_cast<std::size_t>(m.cols()));
+  for (Eigen::Index i = 0; i < m.cols(); ++i) v[static_cast<std::size_t>(i)] = m(r, i);
+  return v;
+}
+
+// PCL's reader into PointNormal: xyz and normals bit for bit. The file has no 'curvature'
+// field (PCL warns about it; silenced), so only the fields crest writes are compared.
+void expectPclPointNormals(const std::string& path, const Eigen::Matrix3Xf& p, const Eigen::Matrix3Xf& n, std::uint32_t width,
+                           std::uint32_t height) {
+  const auto level = pcl::console::getVerbosityLevel();
+  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+  pcl::PointCloud<pcl::PointNormal> c;
+  const int rc = pcl::io::loadPCDFile(path, c);
+  pcl::console::setVerbosityLevel(level);
+  ASSERT_EQ(rc, 0);
+  EXPECT_EQ(c.width, width);
+  EXPECT_EQ(c.height, height);
+  ASSERT_EQ(c.size(), static_cast<std::size_t>(p.cols()));
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Index j = static_cast<Eigen::Index>(i);
+    EXPECT_EQ(Eigen::Vector3f(c[i].x, c[i].y, c[i].z), p.col(j)) << "point " << i;
+    EXPECT_EQ(Eigen::Vector3f(c[i].normal_x, c[i].normal_y, c[i].normal_z), n.col(j)) << "normal " << i;
+    EXPECT_EQ(c[i].curvature, 0.0f) << "no curvature field: PCL's default";
+  }
+}
+
+}  // namespace
+
+// Per-point fields nx ny nz go into a PCD under PCL's names (other names unchanged), and both
+// readSurface and PCL's PointNormal reader get the normals back exactly; PLY keeps nx ny nz.
+TEST(IoPcd, PointFieldNormalsUsePclNamesAndRoundTrip) {
+  const std::string dir = scratchDir();
+  const Eigen::Matrix3Xf p = normalPoints(), n = unitNormals();
+  const std::vector<Column> fields = {Column::floats("nx", rowOf(n, 0)), Column::floats("ny", rowOf(n, 1)),
+                                      Column::floats("nz", rowOf(n, 2)), Column::floats("k_max", {1, 2, 3, 4, 5, 6}),
+                                      Column::uchars("quality", {0, 1, 2, 3, 4, 5})};
+  writePointFields(dir + "/n.pcd", p, fields, PlyEncoding::BinaryLittleEndian, 3, 2);
+  EXPECT_EQ(pcdFieldNames(dir + "/n.pcd"),
+            (std::vector<std::string>{"x", "y", "z", "normal_x", "normal_y", "normal_z", "k_max", "quality"}));
+  const SurfaceData s = readSurface(dir + "/n.pcd");
+  EXPECT_EQ(s.width, 3);
+  EXPECT_EQ(s.height, 2);
+  EXPECT_EQ(s.points, p);
+  ASSERT_TRUE(s.hasNormals());
+  EXPECT_EQ(s.normals, n);
+  expectPclPointNormals(dir + "/n.pcd", p, n, 3, 2);
+  // readPointFields reports the names as written.
+  const PointFields f = readPointFields(dir + "/n.pcd");
+  ASSERT_NE(f.find("normal_y"), nullptr);
+  EXPECT_EQ(f.find("normal_y")->get(4), static_cast<double>(n(1, 4)));
+  EXPECT_EQ(f.find("ny"), nullptr);
+  EXPECT_EQ(f.find("k_max")->get(5), 6.0);
+  // PLY keeps its own convention.
+  writePointFields(dir + "/n.ply", p, fields, PlyEncoding::Ascii);
+  const std::string ply = readFile(dir + "/n.ply");
+  EXPECT_NE(ply.find("property float nx\nproperty float ny\nproperty float nz\n"), std::string::npos) << ply;
+  EXPECT_EQ(ply.find("normal_x"), std::string::npos);
+  // An incomplete triple is not a normal: names kept as given.
+  writePointFields(dir + "/p.pcd", p, {Column::floats("nx", rowOf(n, 0)), Column::floats("ny", rowOf(n, 1))});
+  EXPECT_EQ(pcdFieldNames(dir + "/p.pcd"), (std::vector<std::string>{"x", "y", "z", "nx", "ny"}));
+  EXPECT_FALSE(readSurface(dir + "/p.pcd").hasNormals());
+}
+
+// writeSurface's PCD normals reach PCL's PointNormal reader too (unorganized here).
+TEST(IoPcd, SurfaceNormalsRoundTripThroughPcl) {
+  const std::string dir = scratchDir();
+  SurfaceData s;
+  s.points = normalPoints();
+  s.normals = unitNormals();
+  s.width = 6;
+  writeSurface(dir + "/s.pcd", s);
+  EXPECT_EQ(pcdFieldNames(dir + "/s.pcd"), (std::vector<std::string>{"x", "y", "z", "normal_x", "normal_y", "normal_z"}));
+  const SurfaceData r = readSurface(dir + "/s.pcd");
+  EXPECT_EQ(r.points, s.points);
+  ASSERT_TRUE(r.hasNormals());
+  EXPECT_EQ(r.normals, s.normals);
+  expectPclPointNormals(dir + "/s.pcd", s.points, s.normals, 6, 1);
+}
+
+// PCD files with normals under the PLY names nx ny nz (other tools write those) are read as
+// normals; PCL's names win when a file has both.
+TEST(IoPcd, ReaderAcceptsPlyStyleNormalNames) {
+  const std::string dir = scratchDir();
+  const std::string head = "VERSION 0.7\nSIZE 4 4 4 4 4 4\nTYPE F F F F F F\nWIDTH 2\nPOINTS 2\nDATA ascii\n";
+  const SurfaceData a = readSurface(writeFile(dir + "/a.pcd", "FIELDS x y z nx ny nz\n" + head + "0 0 0 0.6 0 0.8\n1 0 0 0 -1 0\n"));
+  ASSERT_TRUE(a.hasNormals());
+  EXPECT_EQ(a.normals.col(0), Eigen::Vector3f(0.6f, 0, 0.8f));
+  EXPECT_EQ(a.normals.col(1), Eigen::Vector3f(0, -1, 0));
+  const std::string both = "VERSION 0.7\nFIELDS x y z nx ny nz normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4 4 4 4\n"
+                           "TYPE F F F F F F F F F\nWIDTH 1\nPOINTS 1\nDATA ascii\n0 0 0 1 0 0 0 0 1\n";
+  const SurfaceData b = readSurface(writeFile(dir + "/b.pcd", both));
+  ASSERT_TRUE(b.hasNormals());
+  EXPECT_EQ(b.normals.col(0), Eigen::Vector3f(0, 0, 1));
+  // Binary with nx ny nz: our own binary layout, written as raw floats.
+  const float rec[6] = {1, 2, 3, 0, 0.6f, -0.8f};
+  std::string bin = "VERSION 0.7\nFIELDS x y z nx ny nz\nSIZE 4 4 4 4 4 4\nTYPE F F F F F F\nWIDTH 1\nPOINTS 1\nDATA binary\n";
+  bin.append(reinterpret_cast<const char*>(rec), sizeof rec);
+  const SurfaceData c = readSurface(writeFile(dir + "/c.pcd", bin));
+  ASSERT_TRUE(c.hasNormals());
+  EXPECT_EQ(c.normals.col(0), Eigen::Vector3f(0, 0.6f, -0.8f));
 }
 
 // ---- bad input ------------------------------------------------------------------------------

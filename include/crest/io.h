@@ -138,12 +138,15 @@ void writePly(const std::string& path, const std::vector<Element>& elements,
 /// Per-point file: x y z then `fields` (each of size N), chosen by extension:
 /// .ply (encoding `enc`), .pcd (binary; width x height kept when width * height == N, else
 /// N x 1), .xyz / .txt / .csv (ascii, space / comma separated, a '#' header line with names).
+/// In .pcd a field triple nx ny nz is written under PCL's names normal_x normal_y normal_z
+/// (pcl::io::loadPCDFile into a PointNormal cloud fills the normals; readSurface reads both).
 void writePointFields(const std::string& path, const Eigen::Matrix3Xf& xyz,
                       const std::vector<Column>& fields,
                       PlyEncoding enc = PlyEncoding::BinaryLittleEndian, int width = 0,
                       int height = 0);
 
-/// Writes a surface back: .ply (vertices, normals when present, faces), .pcd, .xyz, .off, .obj,
+/// Writes a surface back: .ply (vertices, normals when present, faces), .pcd (normals as
+/// normal_x normal_y normal_z), .xyz, .off, .obj,
 /// .stl (binary). Mainly for round trips and for handing welded soups to other tools.
 void writeSurface(const std::string& path, const SurfaceData& s,
                   PlyEncoding enc = PlyEncoding::BinaryLittleEndian);
