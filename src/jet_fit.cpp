@@ -3,6 +3,7 @@
 #include "detail/jet_kernel.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -256,21 +257,29 @@ void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, 
   // result for a point does not depend on what it fitted before (every buffer entry read is
   // written first), so this changes no bits.
   std::vector<std::unique_ptr<PointFitter>> fitters(nt);
-  for (int c0 = 0; c0 < nchunks; c0 += step) {
-    const int c1 = std::min(nchunks, c0 + step);
+  // One parallel region for the whole pass: a barrier per progress step made every thread wait
+  // for the slowest one 50 times, which on a loaded machine (a descheduled thread) cost more
+  // than the second thread gained. Progress is reported by the calling thread (thread 0 of the
+  // team) as chunks complete.
+  std::atomic<int> done_chunks{0};
+  int reported = 0;
 #pragma omp parallel num_threads(nt)
-    {
-      std::unique_ptr<PointFitter>& slot = fitters[omp_get_thread_num()];
-      if (!slot) slot = std::make_unique<PointFitter>(pts, normals, graph);
-      PointFitter& fitter = *slot;
-#pragma omp for schedule(dynamic, 1)
-      for (int c = c0; c < c1; ++c) {
-        const int i1 = std::min(n, (c + 1) * chunk);
-        for (int pos = c * chunk; pos < i1; ++pos) body(fitter, order[pos]);
+  {
+    std::unique_ptr<PointFitter>& slot = fitters[omp_get_thread_num()];
+    if (!slot) slot = std::make_unique<PointFitter>(pts, normals, graph);
+    PointFitter& fitter = *slot;
+#pragma omp for schedule(dynamic, 1) nowait
+    for (int c = 0; c < nchunks; ++c) {
+      const int i1 = std::min(n, (c + 1) * chunk);
+      for (int pos = c * chunk; pos < i1; ++pos) body(fitter, order[pos]);
+      const int d = ++done_chunks;
+      if (progress && omp_get_thread_num() == 0 && d - reported >= step && d < nchunks) {
+        reported = d;
+        progress("curvature", f0 + (f1 - f0) * double(d) / double(nchunks));
       }
     }
-    if (progress) progress("curvature", f0 + (f1 - f0) * double(c1) / double(nchunks));
   }
+  if (progress) progress("curvature", f1);
 }
 
 }  // namespace
