@@ -287,8 +287,8 @@ struct JetCore {
 /// ws.d holds the samples relative to p (p itself included as a zero column, or not), ws.mask
 /// their admissibility (1 or 0); the first n are fitted. n0 is the unit normal guess; `degree`
 /// overrides prm.degree when > 0.
-inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& n0,
-                          const JetParams& prm, bool want_cov, int degree_override = 0) {
+inline JetCore fitJetCoreAtDegree(JetWorkspace& ws, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& n0,
+                                  const JetParams& prm, bool want_cov, int degree_override) {
   JetCore jc;
   ws.w.resize(std::max<Eigen::Index>(ws.w.size(), n));
   ws.w.head(n) = ws.mask.head(n);
@@ -336,6 +336,21 @@ inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, con
   jc.n = nn;
   jc.monge = mongeFromPoly(f.c, degree, p, u, v, nn, h);
   jc.quality = EstimateQuality::Ok;
+  return jc;
+}
+
+/// fitJetCoreAtDegree, stepping the degree down while the system is singular, ill-conditioned or
+/// short of samples for the degree (15, 10, 6 for degrees 4, 3, 2):
+/// samples on a few lines (a scan row, a regular grid, a neighbourhood near a corner of the
+/// sampling) cannot pin the quartic or cubic terms, but still give a sound lower-degree jet.
+inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, const Eigen::Vector3d& n0,
+                          const JetParams& prm, bool want_cov, int degree_override = 0) {
+  int degree = degree_override > 0 ? degree_override : prm.degree;
+  JetCore jc = fitJetCoreAtDegree(ws, n, p, n0, prm, want_cov, degree);
+  while (jc.quality != EstimateQuality::Ok && degree > 2) {
+    --degree;
+    jc = fitJetCoreAtDegree(ws, n, p, n0, prm, want_cov, degree);
+  }
   return jc;
 }
 
