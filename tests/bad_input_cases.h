@@ -231,17 +231,13 @@ inline std::vector<GoodCase> goodInputCases() {
                                                                            : std::to_string(c) + " " + std::to_string(r) + " 0\n";
   return {
       {"NaNAndInfPointsXyz", "nan_inf.xyz", nan_grid, 67, 3},
-      // Through the CLI an organized cloud gets the 5 x 5 pixel-window graph, too small for the
-      // jet fit near the border: the 16 pixels 2 or more from the border must be valid.
-      {"OrganizedPcdWithNaNHoles", "depth.pcd", organized, 64, 3, 16},
+      // Through the CLI an organized cloud gets the 5 x 5 pixel-window graph: near the border
+      // that is too few samples for the default quartic, and the jet steps down a degree.
+      {"OrganizedPcdWithNaNHoles", "depth.pcd", organized, 64, 3},
       {"NaNAndInfPointsPly", "nan_inf.ply", nan_ply, 67, 3},
-      // Every point twice. Must read and run (exit 0, index-aligned output, k = 0 wherever
-      // estimated), but how many points the jet estimates is the jet's business: with every
-      // sample doubled its default fit (degree 4 on 30 samples = 15 distinct positions) is
-      // ill-conditioned for most points (measured 18 of 98 valid at 7 x 7; 50 of 98 with the
-      // previous jet default; 49 of 49 without the duplicates). min_valid 0 until the jet
-      // counts distinct neighbours.
-      {"ExactDuplicates", "dups.xyz", gridXyz(7, 2), 98, 0, 0},
+      // Every point twice: 26 samples are only 13 distinct positions, too few for the default
+      // quartic; the jet steps down a degree and every point is estimated.
+      {"ExactDuplicates", "dups.xyz", gridXyz(7, 2), 98, 0},
       {"FlatPlane", "plane.xyz", gridXyz(10), 100, 0},
   };
 }
