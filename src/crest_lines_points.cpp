@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
@@ -224,7 +225,7 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
     throw std::invalid_argument("findCrestPoints: points, graph and field sizes differ");
   params.validate();
   const Eigen::VectorXf spacing = localSpacing(graph);
-  const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
+  const int threads = detail::resolveThreads(params.threads);
   const bool rework = params.smooth_e_passes > 0 || params.e_from_k_rings > 0;
   CurvatureField reworked;
   if (rework) {

@@ -10,6 +10,7 @@
 #include <limits>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
@@ -17,7 +18,7 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
                               const CurvatureField& field, const CrestLineParams& params,
                               double* curvature_scale) {
   const int n = static_cast<int>(points.cols());
-  const int threads = params.threads > 0 ? params.threads : omp_get_max_threads();
+  const int threads = detail::resolveThreads(params.threads);
   Eigen::VectorXf c = Eigen::VectorXf::Zero(n);
   std::vector<float> valid_c;
   for (int i = 0; i < n; ++i)

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
@@ -32,7 +33,7 @@ Eigen::Matrix3Xf pointwiseNormals(const Eigen::Matrix3Xf& points, const Neighbor
   if (degree < 2 || degree > 4) throw std::invalid_argument("pointwiseNormals: degree must be 2, 3 or 4");
   Eigen::Matrix3Xf n = normal_guess;
   if (residual) residual->setConstant(graph.size(), std::numeric_limits<float>::quiet_NaN());
-  const int nt = threads > 0 ? threads : omp_get_max_threads();
+  const int nt = detail::resolveThreads(threads);
 #pragma omp parallel for schedule(dynamic, 512) num_threads(nt)
   for (int i = 0; i < graph.size(); ++i) {
     const Eigen::Vector3d g = normal_guess.col(i).cast<double>();
@@ -50,7 +51,7 @@ Eigen::Matrix3Xf pointwiseNormals(const Eigen::Matrix3Xf& points, const Neighbor
 
 namespace {
 
-int resolveThreads(int threads) { return threads > 0 ? threads : omp_get_max_threads(); }
+using detail::resolveThreads;
 
 Eigen::Matrix3Xf neighbourAverage(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, int threads) {
   Eigen::Matrix3Xf out = points;

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
@@ -248,7 +249,7 @@ void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, 
                   const std::vector<int>& order, const ProgressCallback& progress, double f0, double f1,
                   Body&& body) {
   const int n = static_cast<int>(pts.cols());
-  const int nt = threads > 0 ? threads : omp_get_max_threads();
+  const int nt = detail::resolveThreads(threads);
   const int chunk = 1024;
   const int nchunks = (n + chunk - 1) / chunk;
   const int step = std::max(1, nchunks / 50);

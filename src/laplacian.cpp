@@ -14,12 +14,13 @@
 #include <vector>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
 namespace {
 
-int resolveThreads(int threads) { return threads > 0 ? threads : omp_get_max_threads(); }
+using detail::resolveThreads;
 
 // Area of the cell {x : x . q <= |q|^2 / 2 for all q} inside the square [-half, half]^2
 // (Sutherland-Hodgman clipping by each bisector).

@@ -16,6 +16,7 @@
 #include <string>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
@@ -37,7 +38,7 @@ namespace {
 
 bool finitePoint(const Eigen::Matrix3Xf& p, int i) { return p.col(i).allFinite(); }
 
-int resolveThreads(int threads) { return threads > 0 ? threads : omp_get_max_threads(); }
+using detail::resolveThreads;
 
 // Per-point neighbour lists -> CSR.
 NeighborGraph fromLists(const std::vector<std::vector<std::pair<float, int>>>& lists) {

@@ -8,6 +8,7 @@
 #include <queue>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
@@ -26,7 +27,7 @@ NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGr
   // Morton order: neighbours of consecutive points share cache lines on a randomly ordered
   // cloud; each point's result depends on that point only, so no bit changes.
   const std::vector<int> order = mortonOrder(points);
-#pragma omp parallel for schedule(dynamic, 256) num_threads(threads > 0 ? threads : omp_get_max_threads())
+#pragma omp parallel for schedule(dynamic, 256) num_threads(detail::resolveThreads(threads))
   for (int pos = 0; pos < n; ++pos) {
     const int i = order[pos];
     if (graph.degree(i) < min_neighbors || !points.col(i).allFinite()) continue;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include <omp.h>
+#include "detail/threads.h"
 
 namespace crest {
 
@@ -54,7 +55,7 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
   const int n = graph.size();
   if (input_points.cols() != n || normal_guess.cols() != n)
     throw std::invalid_argument("estimateTensorCurvature: points, graph and normals differ in size");
-  const int nt = threads > 0 ? threads : omp_get_max_threads();
+  const int nt = detail::resolveThreads(threads);
   if (progress) progress("curvature", 0.0);
   const Eigen::Matrix3Xf& points = input_points;
   Eigen::VectorXf residual;

@@ -5,6 +5,8 @@
 
 #include <pcl/search/kdtree.h>
 
+#include "support/test_clouds.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,23 +14,7 @@
 
 namespace {
 
-template <typename PointT>
-typename pcl::PointCloud<PointT>::Ptr sphereCloud(int n, float R, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> G(0.f, 1.f);
-  typename pcl::PointCloud<PointT>::Ptr c(new pcl::PointCloud<PointT>);
-  c->resize(n);
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector3f d(G(rng), G(rng), G(rng));
-    d = R * d.normalized();
-    (*c)[i].x = d.x();
-    (*c)[i].y = d.y();
-    (*c)[i].z = d.z();
-  }
-  c->width = n;
-  c->height = 1;
-  return c;
-}
+using crest_test::sphereCloud;
 
 TEST(CurvatureEstimation, SphereWithKdTreeMatchesCore) {
   auto cloud = sphereCloud<pcl::PointXYZ>(3000, 2.0f, 1);

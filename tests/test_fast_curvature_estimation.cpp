@@ -4,6 +4,8 @@
 #include <crest/normals.h>
 #include <crest/tensor_curvature_estimation.h>
 
+#include "support/test_clouds.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,23 +13,7 @@
 
 namespace {
 
-template <typename PointT>
-typename pcl::PointCloud<PointT>::Ptr sphereCloud(int n, float R, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<float> G(0.f, 1.f);
-  typename pcl::PointCloud<PointT>::Ptr c(new pcl::PointCloud<PointT>);
-  c->resize(n);
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector3f d(G(rng), G(rng), G(rng));
-    d = R * d.normalized();
-    (*c)[i].x = d.x();
-    (*c)[i].y = d.y();
-    (*c)[i].z = d.z();
-  }
-  c->width = n;
-  c->height = 1;
-  return c;
-}
+using crest_test::sphereCloud;
 
 template <typename Estimator, typename Core>
 void checkFacade(Core core) {

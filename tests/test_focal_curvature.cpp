@@ -6,6 +6,8 @@
 
 #include "detail/focal_metrics.h"
 
+#include "support/test_clouds.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -16,25 +18,8 @@
 
 namespace {
 
-struct Cloud {
-  crest::SurfaceSamples samples;
-  crest::NeighborGraph graph;
-  Eigen::Matrix3Xf guess;  ///< PCA normals, oriented with the exact normal (test-only shortcut)
-};
-
-Cloud makeCloud(const crest::AnalyticSurface& surface, int count, double noise = 0.0, std::uint64_t seed = 1) {
-  Cloud c;
-  crest::SampleParams sp;
-  sp.count = count;
-  sp.seed = seed;
-  sp.noise = noise;
-  c.samples = crest::sampleSurface(surface, sp);
-  c.graph = crest::buildNeighborGraph(c.samples.points, crest::NeighborhoodParams::knn(20), 1);
-  c.guess = crest::estimatePcaNormals(c.samples.points, c.graph, 3, 1).normals;
-  for (int i = 0; i < c.samples.size(); ++i)
-    if (c.guess.col(i).dot(c.samples.normals.col(i)) < 0) c.guess.col(i) *= -1.0f;
-  return c;
-}
+using crest_test::Cloud;
+using crest_test::makeCloud;
 
 crest::detail::FieldErrors run(const Cloud& c, const crest::FocalParams& params, double margin = 0) {
   const crest::CurvatureField f = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, params, 1);
