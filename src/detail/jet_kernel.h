@@ -20,12 +20,35 @@ namespace crest {
 namespace detail {
 
 constexpr int kMaxJetCoeffs = 15;  // degree 4
+constexpr int kMaxJetMoments = 45;  // monomials of degree <= 8: the entries of A^T W A for degree 4
 using CoeffVec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxJetCoeffs, 1>;
 using CoeffMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxJetCoeffs, kMaxJetCoeffs>;
 
 inline int jetCoeffCount(int degree) { return (degree + 1) * (degree + 2) / 2; }
 /// Index of monomial x^a y^b in our ordering (by total degree, then decreasing power of x).
 inline int jetIndex(int a, int b) { const int d = a + b; return d * (d + 1) / 2 + b; }
+constexpr int jetCoeffCountC(int degree) { return (degree + 1) * (degree + 2) / 2; }
+
+/// Entry (p, q) of the normal matrix A^T W A is the weighted moment sum_i w_i x_i^a y_i^b with
+/// x^a y^b = monomial p times monomial q: index of that moment in jetIndex order.
+struct MomentTable {
+  int idx[kMaxJetCoeffs][kMaxJetCoeffs];
+  constexpr MomentTable() : idx() {
+    int pa[kMaxJetCoeffs] = {}, pb[kMaxJetCoeffs] = {};
+    int c = 0;
+    for (int t = 0; t <= 4; ++t)
+      for (int b = 0; b <= t; ++b, ++c) {
+        pa[c] = t - b;
+        pb[c] = b;
+      }
+    for (int p = 0; p < kMaxJetCoeffs; ++p)
+      for (int q = 0; q < kMaxJetCoeffs; ++q) {
+        const int a = pa[p] + pa[q], b = pb[p] + pb[q], d = a + b;
+        idx[p][q] = d * (d + 1) / 2 + b;
+      }
+  }
+};
+inline constexpr MomentTable kMomentTable{};
 
 /// Residual scale and weights of the M-estimators (u = r / scale).
 inline double robustConstant(RobustLoss loss, double c) {
@@ -86,7 +109,10 @@ struct MongeData {
 /// Per-thread buffers.
 struct JetWorkspace {
   Eigen::Matrix3Xd d;          // samples relative to p (world axes)
-  Eigen::MatrixXd A, Aw;       // scaled Vandermonde rows, weighted copy
+  // Scaled monomials x^a y^b of degree <= 2 x the jet degree, one column per sample in jetIndex
+  // order: the first (degree) ones are the sample's row of the Vandermonde matrix A, all of
+  // them together the moments A^T W A is made of.
+  Eigen::Matrix<double, kMaxJetMoments, Eigen::Dynamic> At;
   Eigen::VectorXd z, w, r;     // heights, weights, residuals
   Eigen::VectorXd mask;        // admissibility of each sample (1 or 0), kept across fits
   std::vector<double> tmp;     // median scratch
@@ -102,32 +128,50 @@ struct PolyFit {
   CoeffMat cov;          // (A^T W A)^-1: times scale^2, the covariance of c
 };
 
-/// Weighted least squares + IRLS on the rows of ws.A / ws.z (n rows, m columns); ws.w holds
-/// the starting weights (0 = excluded for good).
-inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov) {
+/// Weighted least squares + IRLS on the samples in ws.At / ws.z (n samples, M coefficients);
+/// ws.w holds the starting weights (0 = excluded for good).
+/// Fixed-size normal equations from moments: for 15 unknowns and a few dozen samples, the
+/// dynamic-size product (Eigen's blocked GEMM with packing) and LDLT cost several times the
+/// arithmetic. The 120 distinct entries of A^T W A are only 45 distinct weighted moments
+/// sum_i w_i x_i^a y_i^b (a + b <= 8), accumulated as one contiguous vector per sample; the
+/// lower triangle (all that LDLT reads) is filled from them.
+template <int M>
+inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool want_cov) {
+  using Mat = Eigen::Matrix<double, M, M>;
+  using Vec = Eigen::Matrix<double, M, 1>;
+  constexpr int degree = M == 6 ? 2 : M == 10 ? 3 : 4;
+  constexpr int K = jetCoeffCountC(2 * degree);
+  using MomVec = Eigen::Matrix<double, K, 1>;
   PolyFit f;
   const double cst = robustConstant(prm.robust, prm.robust_constant);
   ws.w0 = ws.w.head(n);  // mask of admissible samples
   const Eigen::VectorXd& w0 = ws.w0;
-  CoeffMat M(m, m);
-  CoeffVec b(m), c_old(m);
-  c_old.setZero();
-  Eigen::LDLT<CoeffMat> ldlt;
+  Mat A;
+  MomVec mom;
+  Vec b, c, c_old = Vec::Zero();
+  Eigen::LDLT<Mat> ldlt;
   const int iters = prm.robust == RobustLoss::None ? 1 : std::max(1, prm.max_iterations + 1);
   int admissible = 0;
   for (int i = 0; i < n; ++i) admissible += w0[i] > 0.0;
-  if (admissible < m) return f;
+  if (admissible < M) return f;
+  ws.r.resize(n);
   for (int it = 0; it < iters; ++it) {
-    ws.Aw.resize(n, m);
-    ws.Aw.noalias() = ws.w.head(n).asDiagonal() * ws.A.topLeftCorner(n, m);
-    M.noalias() = ws.Aw.transpose() * ws.A.topLeftCorner(n, m);
-    b.noalias() = ws.Aw.transpose() * ws.z.head(n);
-    ldlt.compute(M);
+    mom.setZero();
+    b.setZero();
+    for (int i = 0; i < n; ++i) {
+      const double wi = ws.w[i];
+      if (wi == 0.0) continue;  // adds exact zeros only
+      mom.noalias() += wi * ws.At.col(i).template head<K>();
+      b.noalias() += (wi * ws.z[i]) * ws.At.col(i).template head<M>();
+    }
+    for (int q = 0; q < M; ++q)
+      for (int p = q; p < M; ++p) A(p, q) = mom[kMomentTable.idx[p][q]];
+    ldlt.compute(A);
     if (ldlt.info() != Eigen::Success) return f;
-    f.c = ldlt.solve(b);
-    if (!f.c.allFinite()) return f;
-    ws.r.resize(n);
-    ws.r.noalias() = ws.z.head(n) - ws.A.topLeftCorner(n, m) * f.c;
+    c = ldlt.solve(b);
+    if (!c.allFinite()) return f;
+    f.c = c;
+    for (int i = 0; i < n; ++i) ws.r[i] = ws.z[i] - ws.At.col(i).template head<M>().dot(c);
     // MAD over the admissible samples (outliers included: that is what makes it robust).
     int k = 0;
     ws.tmp.resize(n);
@@ -139,12 +183,12 @@ inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, boo
     if (k % 2 == 0 && h > 0) med = 0.5 * (med + *std::max_element(ws.tmp.begin(), ws.tmp.begin() + h));
     // LS residuals are smaller than the noise by sqrt((n - m) / n): undo it so the scale is a
     // noise estimate.
-    const double dof = k > m ? std::sqrt(double(k) / double(k - m)) : 1.0;
+    const double dof = k > M ? std::sqrt(double(k) / double(k - M)) : 1.0;
     f.scale = 1.4826 * med * dof;
     if (prm.robust == RobustLoss::None) break;
-    const double converged = it > 0 ? (f.c - c_old).cwiseAbs().maxCoeff() : INFINITY;
+    const double converged = it > 0 ? (c - c_old).cwiseAbs().maxCoeff() : INFINITY;
     if (converged < prm.tolerance) break;
-    c_old = f.c;
+    c_old = c;
     if (it + 1 == iters) break;
     const double s = std::max(f.scale, prm.scale_floor) * cst;
     int live = 0;
@@ -152,41 +196,54 @@ inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, boo
       ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / s) : 0.0;
       live += ws.w[i] > 1e-3;
     }
-    if (live < m + 1) {  // the loss rejected too much: keep the last solution
+    if (live < M + 1) {  // the loss rejected too much: keep the last solution
       for (int i = 0; i < n; ++i) ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / (3.0 * s)) : 0.0;
     }
   }
   f.inliers = 0;
   for (int i = 0; i < n; ++i) f.inliers += ws.w[i] >= 0.5;
-  // Condition number of the (weighted) scaled Vandermonde matrix ~ sqrt of that of M, estimated
-  // from the pivoted LDLT diagonal (an eigen-decomposition per point costs more than the fit).
-  const auto D = ldlt.vectorD();
+  // Condition number of the (weighted) scaled Vandermonde matrix ~ sqrt of that of A^T W A,
+  // estimated from the pivoted LDLT diagonal (an eigen-decomposition per point costs more than
+  // the fit).
+  const Vec D = ldlt.vectorD();
   const double dmin = D.minCoeff(), dmax = D.maxCoeff();
   f.condition = dmin > 0.0 ? std::sqrt(dmax / dmin) : INFINITY;
-  if (want_cov) {
-    const CoeffMat I = CoeffMat::Identity(m, m);
-    f.cov = ldlt.solve(I);
-  }
+  if (want_cov) f.cov = ldlt.solve(Mat::Identity());
   f.ok = true;
   return f;
 }
 
-/// Fills ws.A / ws.z with the scaled monomials of the samples in frame (u, v, n).
+/// irlsFitFixed for m = 6, 10 or 15 coefficients (degree 2, 3, 4).
+inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov) {
+  switch (m) {
+    case 6: return irlsFitFixed<6>(ws, n, prm, want_cov);
+    case 10: return irlsFitFixed<10>(ws, n, prm, want_cov);
+    case 15: return irlsFitFixed<15>(ws, n, prm, want_cov);
+  }
+  return PolyFit{};
+}
+
+/// Fills ws.At / ws.z with the scaled monomials (up to twice the degree) of the samples in
+/// frame (u, v, n).
 inline void buildRows(JetWorkspace& ws, int n, int degree, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
                       const Eigen::Vector3d& nn, double inv_h) {
-  const int m = jetCoeffCount(degree);
-  ws.A.resize(std::max<Eigen::Index>(ws.A.rows(), n), kMaxJetCoeffs);
+  if (ws.At.cols() < n) ws.At.resize(kMaxJetMoments, n);
   ws.z.resize(std::max<Eigen::Index>(ws.z.size(), n));
+  const int d2 = 2 * degree;
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector3d d = ws.d.col(i) * inv_h;
     const double x = d.dot(u), y = d.dot(v);
     ws.z[i] = d.dot(nn);
-    double px[5] = {1, x, x * x, x * x * x, x * x * x * x};
-    double py[5] = {1, y, y * y, y * y * y, y * y * y * y};
+    double px[9], py[9];
+    px[0] = py[0] = 1.0;
+    for (int t = 1; t <= d2; ++t) {
+      px[t] = px[t - 1] * x;
+      py[t] = py[t - 1] * y;
+    }
+    double* a = ws.At.col(i).data();
     int c = 0;
-    for (int t = 0; t <= degree; ++t)
-      for (int bb = 0; bb <= t; ++bb) ws.A(i, c++) = px[t - bb] * py[bb];
-    (void)m;
+    for (int t = 0; t <= d2; ++t)
+      for (int bb = 0; bb <= t; ++bb) a[c++] = px[t - bb] * py[bb];
   }
 }
 
