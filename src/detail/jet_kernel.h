@@ -155,6 +155,23 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   for (int i = 0; i < n; ++i) admissible += w0[i] > 0.0;
   if (admissible < M) return f;
   ws.r.resize(n);
+  ws.tmp.resize(n);
+  // Residuals of c and their robust scale f.scale: MAD over the admissible samples (outliers
+  // included: that is what makes it robust).
+  auto residualsAndScale = [&](const Vec& cc) {
+    for (int i = 0; i < n; ++i) ws.r[i] = ws.z[i] - ws.At.col(i).template head<M>().dot(cc);
+    int k = 0;
+    for (int i = 0; i < n; ++i)
+      if (w0[i] > 0.0) ws.tmp[k++] = std::abs(ws.r[i]);
+    const int h = k / 2;
+    std::nth_element(ws.tmp.begin(), ws.tmp.begin() + h, ws.tmp.begin() + k);
+    double med = ws.tmp[h];
+    if (k % 2 == 0 && h > 0) med = 0.5 * (med + *std::max_element(ws.tmp.begin(), ws.tmp.begin() + h));
+    // LS residuals are smaller than the noise by sqrt((n - m) / n): undo it so the scale is a
+    // noise estimate.
+    const double dof = k > M ? std::sqrt(double(k) / double(k - M)) : 1.0;
+    f.scale = 1.4826 * med * dof;
+  };
   for (int it = 0; it < iters; ++it) {
     mom.setZero();
     b.setZero();
@@ -171,20 +188,7 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
     c = ldlt.solve(b);
     if (!c.allFinite()) return f;
     f.c = c;
-    for (int i = 0; i < n; ++i) ws.r[i] = ws.z[i] - ws.At.col(i).template head<M>().dot(c);
-    // MAD over the admissible samples (outliers included: that is what makes it robust).
-    int k = 0;
-    ws.tmp.resize(n);
-    for (int i = 0; i < n; ++i)
-      if (w0[i] > 0.0) ws.tmp[k++] = std::abs(ws.r[i]);
-    const int h = k / 2;
-    std::nth_element(ws.tmp.begin(), ws.tmp.begin() + h, ws.tmp.begin() + k);
-    double med = ws.tmp[h];
-    if (k % 2 == 0 && h > 0) med = 0.5 * (med + *std::max_element(ws.tmp.begin(), ws.tmp.begin() + h));
-    // LS residuals are smaller than the noise by sqrt((n - m) / n): undo it so the scale is a
-    // noise estimate.
-    const double dof = k > M ? std::sqrt(double(k) / double(k - M)) : 1.0;
-    f.scale = 1.4826 * med * dof;
+    residualsAndScale(c);
     if (prm.robust == RobustLoss::None) break;
     const double converged = it > 0 ? (c - c_old).cwiseAbs().maxCoeff() : INFINITY;
     if (converged < prm.tolerance) break;
@@ -192,12 +196,36 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
     if (it + 1 == iters) break;
     const double s = std::max(f.scale, prm.scale_floor) * cst;
     int live = 0;
+    // g = A^T (W_new - W) r: with it, the current factorisation predicts the next solution.
+    Vec g = Vec::Zero();
+    double dw_max = 0.0;
     for (int i = 0; i < n; ++i) {
+      const double w_old = ws.w[i];
       ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / s) : 0.0;
       live += ws.w[i] > 1e-3;
+      const double dw = ws.w[i] - w_old;
+      if (dw != 0.0) {
+        g.noalias() += (dw * ws.r[i]) * ws.At.col(i).template head<M>();
+        dw_max = std::max(dw_max, std::abs(dw));
+      }
     }
     if (live < M + 1) {  // the loss rejected too much: keep the last solution
       for (int i = 0; i < n; ++i) ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / (3.0 * s)) : 0.0;
+      continue;
+    }
+    // Predicted convergence: the next solve would be c + (A^T W_new A)^-1 g. When the weights
+    // barely moved, (A^T W A)^-1 g is that step to first order (relative error ~ dw_max); if it
+    // is far below the tolerance, the next iteration would only confirm convergence, so take
+    // the step without rebuilding and refactoring the system. On clean data (weights ~ 1
+    // throughout) this halves the solves of every fit.
+    if (dw_max <= 0.05) {
+      const Vec dc = ldlt.solve(g);
+      if (dc.allFinite() && dc.cwiseAbs().maxCoeff() < 0.1 * prm.tolerance) {
+        c += dc;
+        f.c = c;
+        residualsAndScale(c);
+        break;
+      }
     }
   }
   f.inliers = 0;
