@@ -129,6 +129,9 @@ void writeReport(const std::string& out_path, const std::string& input, const Su
   j.value("saliency_curvature_scale", rep.saliency_curvature_scale);
   j.value("T1", rep.threshold_T1).value("T2", rep.threshold_T2).value("length", rep.threshold_length);
   j.value("region_threshold", rep.region_threshold);
+  j.value("significance_min", rep.significance_min);  // Auto: lines must stand this many noise units out
+  j.value("noise_k", rep.noise_k);
+  j.value("lines_significant", rep.lines_significant);
   j.endObject();
 
   int ridges = 0, valleys = 0;

@@ -2,6 +2,8 @@
 // threshold with hysteresis, or a user threshold) -> optional regional re-extraction.
 #include <crest/crest_lines.h>
 
+#include "detail/crest_spatial_hash.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -55,6 +57,9 @@ void CrestLineParams::validate() const {
   req(knee_min_slope >= 0.0f, "knee_min_slope", ">= 0");
   req(weak_fraction > 0.0f && weak_fraction <= 1.0f, "weak_fraction", "in (0, 1]");
   req(min_line_length >= 0.0f, "min_line_length", ">= 0");
+  req(significance_min >= 0.0f && std::isfinite(significance_min), "significance_min", "finite and >= 0");
+  req(significance_radius > 0.0f && significance_radius <= 100.0f, "significance_radius", "in (0, 100]");
+  req(significance_scales >= 1 && significance_scales <= 3, "significance_scales", "in [1, 3]");
   req(region_radius >= 0.0f && region_center.allFinite(), "region_radius", ">= 0 with a finite center");
   req(region_top_fraction > 0.0f && region_top_fraction <= 1.0f, "region_top_fraction", "in (0, 1]");
 }
@@ -192,6 +197,14 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
   rep.stage_seconds.push_back({"crest_points", since(t0)});
   report(0.5);
 
+  // Significance against the estimation noise (Auto only), on the unsmoothed crest points.
+  t0 = Clock::now();
+  const bool use_significance = params.threshold_mode == CrestThresholdMode::Auto && params.significance_min > 0.0f;
+  Eigen::MatrixXf significance;
+  if (use_significance) significance = crestSignificance(points, field, cp, params, &rep.noise_k);
+  rep.significance_min = use_significance ? params.significance_min : 0.0;
+  rep.stage_seconds.push_back({"significance", since(t0)});
+
   t0 = Clock::now();
   const std::vector<CrestPolyline> polylines = linkCrestPoints(cp, params);
   smoothPolylines(cp.position, polylines, params.smooth_line_passes);
@@ -207,7 +220,54 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
     rep.length_before += measured.back().length;
   }
   rep.lines_before = static_cast<int>(polylines.size());
-  std::vector<char> keep(m, 0), strong(m, 0), global(m, 0);
+  // Per line: significant when, at one of the scales, the length-weighted mean z over its
+  // segments (both ends with a z) reaches the bar. A line without any z is not significant.
+  std::vector<char> significant(polylines.size(), 1);
+  if (use_significance) {
+    rep.lines_significant = 0;
+    for (std::size_t l = 0; l < polylines.size(); ++l) {
+      const std::vector<int>& p = polylines[l].points;
+      double best = -std::numeric_limits<double>::infinity();
+      for (int sc = 0; sc < significance.rows(); ++sc) {
+        double zs = 0.0, len = 0.0;
+        for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+          const float za = significance(sc, p[i]), zb = significance(sc, p[i + 1]);
+          if (!std::isfinite(za) || !std::isfinite(zb)) continue;
+          const double ds = (cp.position.col(p[i]) - cp.position.col(p[i + 1])).norm();
+          zs += 0.5 * (double(za) + zb) * ds;
+          len += ds;
+        }
+        if (len > 0.0) best = std::max(best, zs / len);
+      }
+      significant[l] = best >= params.significance_min;
+    }
+    // Hysteresis along the feature: a line with an end within the gap-jumping distance of a
+    // significant line of its type continues that feature (a short piece cut off at a box
+    // corner, where the window straddles the other edges and z means little).
+    std::vector<float> spc(cp.spacing.data(), cp.spacing.data() + m);
+    const float h_med = m > 0 ? static_cast<float>(quantile(spc, 0.5)) : 0.0f;
+    const float reach = params.link_radius * h_med;
+    if (reach > 0.0f) {
+      detail::SpatialHash hash(reach);
+      for (std::size_t l = 0; l < polylines.size(); ++l)
+        if (significant[l])
+          for (const int v : polylines[l].points) hash.insert(cp.position.col(v), v);
+      std::vector<char> inherited(polylines.size(), 0);
+      for (std::size_t l = 0; l < polylines.size(); ++l) {
+        if (significant[l] || polylines[l].points.empty()) continue;
+        const CrestType t = cp.type[polylines[l].points.front()];
+        for (const int end : {polylines[l].points.front(), polylines[l].points.back()}) {
+          const Eigen::Vector3f x = cp.position.col(end);
+          hash.forEachNear(x, reach, [&](int v) {
+            if (cp.type[v] == t && (cp.position.col(v) - x).squaredNorm() <= reach * reach) inherited[l] = 1;
+          });
+        }
+      }
+      for (std::size_t l = 0; l < polylines.size(); ++l) significant[l] |= inherited[l];
+    }
+    for (std::size_t l = 0; l < polylines.size(); ++l) rep.lines_significant += significant[l];
+  }
+  std::vector<char> keep(m, 0), strong(m, 0), global(m, 0), region_strong(m, 0);
   const CrestThresholdMode mode = params.threshold_mode;
   if (mode == CrestThresholdMode::Auto) {
     // The knee of the sorted saliency of the surface points (not of the crest points: on a
@@ -252,6 +312,7 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
     for (const int i : inside) {
       const float a = std::abs(cp.k[i]);
       strong[i] |= a >= Tr;
+      region_strong[i] = a >= Tr;
       keep[i] |= a >= params.weak_fraction * Tr;
     }
   }
@@ -259,10 +320,12 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
   // must also be long enough (whole lines passing a user threshold are kept as they are).
   const double h = m > 0 ? quantile(std::vector<float>(cp.spacing.data(), cp.spacing.data() + m), 0.5) : 0.0;
   std::vector<std::pair<std::vector<int>, bool>> kept;
-  for (const CrestPolyline& pl : polylines)
-    for (auto& piece : keptPieces(pl, keep)) {
+  // Pieces of insignificant lines survive only through the region's own (user-asked) threshold.
+  for (std::size_t l = 0; l < polylines.size(); ++l)
+    for (auto& piece : keptPieces(polylines[l], keep)) {
       const auto& v = piece.first;
-      if (!std::any_of(v.begin(), v.end(), [&](int i) { return strong[i] != 0; })) continue;
+      const std::vector<char>& need = significant[l] ? strong : region_strong;
+      if (!std::any_of(v.begin(), v.end(), [&](int i) { return need[i] != 0; })) continue;
       const bool user_kept = std::any_of(v.begin(), v.end(), [&](int i) { return global[i] != 0; });
       if (!user_kept && measure(cp, v, piece.second).length < params.min_line_length * h) continue;
       kept.push_back(std::move(piece));
@@ -340,6 +403,9 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"knee_min_slope", params.knee_min_slope},
                     {"weak_fraction", params.weak_fraction},
                     {"min_line_length", params.min_line_length},
+                    {"significance_min", params.significance_min},
+                    {"significance_radius", params.significance_radius},
+                    {"significance_scales", params.significance_scales},
                     {"region_radius", params.region_radius},
                     {"region_top_fraction", params.region_top_fraction}};
   report(1.0);

@@ -3,7 +3,14 @@
 // centre-surround differences of Gaussian averages of max |k| over a few scales. Both terms are
 // divided by the median max |k| of the cloud, which makes S dimensionless (scale independent)
 // and lets the knee search use absolute slope limits: on a sphere or a cylinder S is flat.
+// The knee is relative (on noise-only data it keeps the top of the noise); crestSignificance is
+// the absolute test against the estimation noise that Auto applies first.
 #include <crest/crest_lines.h>
+
+#include "detail/crest_spatial_hash.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
@@ -89,6 +96,129 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
     if (field.valid(i))
       s[i] = static_cast<float>((params.saliency_curv_weight * c[i] + params.saliency_var_weight * var[i]) / med);
   return s;
+}
+
+namespace {
+
+float medianOf(std::vector<float>& v) {
+  if (v.empty()) return std::numeric_limits<float>::quiet_NaN();
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const CurvatureField& field, const CrestPoints& cp,
+                                  const CrestLineParams& params, double* noise_k) {
+  const int m = cp.size(), n = static_cast<int>(points.cols()), scales = params.significance_scales;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  Eigen::MatrixXf z = Eigen::MatrixXf::Constant(scales, m, nan);
+  if (noise_k) *noise_k = 0.0;
+  if (m == 0) return z;
+  std::vector<float> sp;
+  for (int i = 0; i < m; ++i)
+    if (std::isfinite(cp.spacing[i]) && cp.spacing[i] > 0.0f) sp.push_back(cp.spacing[i]);
+  const float h_med = medianOf(sp);
+  if (!(h_med > 0.0f)) return z;
+  const float top = float(1 << (scales - 1));  // the largest window, in units of the first
+  const float r_med = params.significance_radius * h_med;
+  // Cells of half the largest median window: a query of up to twice that window (the clamp
+  // below) stays within the hash's 4-cell reach.
+  detail::SpatialHash hash(0.5f * top * r_med);
+  for (int j = 0; j < n; ++j)
+    if (field.valid(j) && std::isfinite(field.k_max[j]) && std::isfinite(field.k_min[j]))
+      hash.insert(points.col(j), j);
+  const int threads = detail::resolveThreads(params.threads);
+  std::vector<float> sigma1(m, nan);
+#pragma omp parallel num_threads(threads)
+  {
+    struct Near {
+      float s, l, k, d2;
+    };
+    std::vector<Near> near;
+    std::vector<float> res, level[3];
+#pragma omp for schedule(dynamic, 64)
+    for (int i = 0; i < m; ++i) {
+      const bool ridge = cp.type[i] == CrestType::Ridge;
+      const Eigen::Vector3f x = cp.position.col(i), d = cp.direction.col(i);
+      const Eigen::Vector3f a = cp.normal.col(i).cross(d).normalized();
+      const float h = std::isfinite(cp.spacing[i]) ? std::clamp(cp.spacing[i], 0.5f * h_med, 2.0f * h_med) : h_med;
+      const float r1 = params.significance_radius * h, rmax = top * r1;
+      near.clear();
+      hash.forEachNear(x, rmax, [&](int j) {
+        const Eigen::Vector3f r = points.col(j) - x;
+        const float d2 = r.squaredNorm();
+        if (d2 > rmax * rmax) return;
+        near.push_back({r.dot(a), r.dot(d), ridge ? field.k_max[j] : -field.k_min[j], d2});
+      });
+      for (int sc = 0; sc < scales; ++sc) {
+        const float R = r1 * float(1 << sc), R2 = R * R;
+        int n_on = 0;
+        Eigen::Matrix3d A[2] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
+        Eigen::Vector3d b[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+        double sum[2] = {0.0, 0.0};
+        int cnt[2] = {0, 0};
+        for (const Near& q : near) {
+          if (q.d2 > R2) continue;
+          const float as = std::abs(q.s);
+          if (as <= 0.25f * R) {
+            ++n_on;
+          } else if (as >= 0.5f * R) {
+            const int side = q.s > 0.0f;
+            const Eigen::Vector3d row(1.0, q.s / R, q.l / R);  // scaled: conditioning
+            A[side] += row * row.transpose();
+            b[side] += row * double(q.k);
+            sum[side] += q.k;
+            ++cnt[side];
+          }
+        }
+        if (n_on < 3) continue;
+        Eigen::Vector3d beta[2];
+        bool used[2];
+        for (int side = 0; side < 2; ++side) {
+          used[side] = cnt[side] >= 3;
+          if (used[side]) {
+            const Eigen::LDLT<Eigen::Matrix3d> ldlt(A[side]);
+            beta[side] = ldlt.info() == Eigen::Success ? ldlt.solve(b[side]) : Eigen::Vector3d(sum[side] / cnt[side], 0, 0);
+            if (!beta[side].allFinite()) beta[side] = Eigen::Vector3d(sum[side] / cnt[side], 0, 0);
+          }
+        }
+        if (!used[0] && !used[1]) continue;
+        // Levels by medians: robust to another crest crossing the window (box corners).
+        for (auto& v : level) v.clear();
+        for (const Near& q : near) {
+          if (q.d2 > R2) continue;
+          const float as = std::abs(q.s);
+          if (as <= 0.25f * R) level[2].push_back(q.k);
+          else if (as >= 0.5f * R) level[q.s > 0.0f].push_back(q.k);
+        }
+        const double k_on = medianOf(level[2]);
+        double drop = std::numeric_limits<double>::infinity();
+        for (int side = 0; side < 2; ++side)
+          if (used[side]) drop = std::min(drop, k_on - double(medianOf(level[side])));
+        res.clear();
+        for (const Near& q : near) {
+          const float as = std::abs(q.s);
+          if (q.d2 > R2 || as < 0.5f * R) continue;
+          const int side = q.s > 0.0f;
+          if (!used[side]) continue;
+          const Eigen::Vector3d& c = beta[side];
+          res.push_back(static_cast<float>(std::abs(q.k - (c(0) + c(1) * q.s / R + c(2) * q.l / R))));
+        }
+        const float sigma = 1.4826f * medianOf(res);
+        if (sc == 0) sigma1[i] = sigma;
+        // Exact fields: sigma 0, a genuine crest is infinitely significant (capped: finite sums).
+        z(sc, i) = sigma > 0.0f ? static_cast<float>(std::clamp(drop / sigma, -1e6, 1e6)) : (drop > 0.0 ? 1e6f : 0.0f);
+      }
+    }
+  }
+  if (noise_k) {
+    std::vector<float> v;
+    for (const float s : sigma1)
+      if (std::isfinite(s)) v.push_back(s);
+    *noise_k = v.empty() ? 0.0 : medianOf(v);
+  }
+  return z;
 }
 
 double kneeThreshold(std::vector<float> values, float slope_ratio, float min_slope) {

@@ -6,7 +6,8 @@
 // default computeCurvature (jets) + default extractCrestLines (auto threshold), and
 //   precision = length fraction of the result within tol of a reference crest line,
 //   recall    = length fraction of the salient reference lines within tol of the result,
-// tol = 1% of the bounding-box diagonal. Precision is measured against every exact crest line
+// tol = 1% of the bounding-box diagonal. The auto mode includes the absolute significance test
+// (CrestLineParams::significance_min) before the knee. Precision is measured against every exact crest line
 // (a result lying on a weak but genuine crest is not a false positive), recall against the
 // lines the automatic threshold keeps on the exact fields.
 #include "support/crest_eval.h"
@@ -178,14 +179,16 @@ Measured mongeEstimated(double noise) {
 
 TEST(CrestAccuracy, MongeBumpsClean) {
   const Measured m = mongeEstimated(0.0);
-  expectAtLeast(m.pr.precision, 0.9, 0.85, "monge clean precision");
+  expectAtLeast(m.pr.precision, 0.9, 0.9, "monge clean precision");  // 0.948 (0.891 before the significance test)
   expectAtLeast(m.pr.recall, 0.9, 0.9, "monge clean recall");
 }
 
 TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
-  expectAtLeast(m.pr.precision, 0.75, 0.25, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.43, "monge noise recall");
+  // The significance test lifts precision (0.27 -> 0.68) but the bumps' valleys are broad and
+  // weak against this noise (z ~ 1-2 at 16 x spacing), so most of them fail it (recall 0.46 -> 0.14).
+  expectAtLeast(m.pr.precision, 0.75, 0.6, "monge noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.12, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is
@@ -204,10 +207,12 @@ TEST(CrestAccuracy, DupinCyclidesCleanKeepNothing) {
   for (const char* n : {"sphere", "cylinder", "torus"}) dupin(n, 0.0);
 }
 
+// The knee alone kept 38 % / 31 % / 14 % here (it is relative: it keeps the top of the noise);
+// the absolute significance test leaves 0.0 % / 0.7 % / 0.8 %.
 TEST(CrestAccuracy, DupinCyclidesNoiseKeepNothing) {
-  dupin("sphere", 0.2, 0.43);
-  dupin("cylinder", 0.2, 0.33);
-  dupin("torus", 0.2, 0.18);
+  dupin("sphere", 0.2);
+  dupin("cylinder", 0.2);
+  dupin("torus", 0.2);
 }
 
 // Box with sharp edges, sampled as points: its 12 edges are the crest lines.

@@ -89,6 +89,15 @@ struct CrestLineParams {
                                      ///< no such knee: nothing is salient
   float weak_fraction = 0.8f;        ///< points in [weak T, T) are weak: kept only on lines with strong points
   float min_line_length = 6.0f;      ///< Auto: kept pieces shorter than this are dropped, x spacing
+  // ---- absolute significance (Auto): before the knee, a line must stand out of the noise
+  float significance_min = 2.5f;     ///< Auto keeps only lines whose significance z (crestSignificance,
+                                     ///< length-weighted mean over the line, best of the scales) reaches
+                                     ///< this; 0 = off. 20k samples with 0.2-spacing noise: of the
+                                     ///< sphere / cylinder / torus lines < 1 % of the length passes
+  float significance_radius = 16.0f; ///< across-crest window radius R at the first scale, x spacing
+  int significance_scales = 1;       ///< windows R, 2R, .. (1-3), the line takes its best scale. 1: a
+                                     ///< second scale (32 x spacing) lets broad weak crests through but
+                                     ///< also broad false ones (20k clean Monge precision 0.95 -> 0.89)
   // ---- regional re-extraction (off unless region_radius > 0)
   Eigen::Vector3f region_center{0.0f, 0.0f, 0.0f};
   float region_radius = 0.0f;        ///< sphere radius in input units; 0 = no region
@@ -136,6 +145,9 @@ struct CrestLines {
     double saliency_threshold = 0.0;  ///< Auto: the knee T (inf: no knee, nothing salient)
     double saliency_curvature_scale = 0.0;  ///< the |k| m that normalises Curv and Var (1/length)
     double region_threshold = 0.0;    ///< regional strong threshold on S (0 if no region)
+    double significance_min = 0.0;    ///< Auto: the significance bar z used (0: off)
+    double noise_k = 0.0;             ///< median over crest points of the local noise of k (1/length)
+    int lines_significant = 0;        ///< Auto: linked lines passing the significance bar
     double mean_spacing = 0.0;
     std::string mode;
     std::vector<std::pair<std::string, double>> stage_seconds;
@@ -206,6 +218,22 @@ std::vector<CrestPolyline> linkCrestPoints(const CrestPoints& cp, const CrestLin
 Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                               const CurvatureField& field, const CrestLineParams& params = {},
                               double* curvature_scale = nullptr);
+
+/// Absolute significance of each crest point against the estimation noise of the fields, for
+/// any estimator (it reads only k). Around crest point c, with s the coordinate across the crest
+/// (the tangent-plane direction orthogonal to the crest direction) and R = radius x local spacing
+/// (clamped to [0.5, 2] x radius x median spacing), over the surface points within R: k_on is
+/// the median crest curvature k (k_max for ridges, -k_min for valleys) of those with |s| <= R / 4,
+/// m_side the median k on each side (R / 2 <= |s| <= R), where a plane k ~ a + b s + c l (l along
+/// the crest) is also fitted; the noise sigma is 1.4826 x the median absolute residual of the two
+/// side fits (the local spread of k that the fit does not explain: estimation noise). Then
+/// z = min over the sides (k_on - m_side) / sigma: how many noise units the crest stands above
+/// BOTH flanks. On a Dupin cyclide (every point a ridge, none salient) k is constant across any
+/// line and z is noise; on a genuine crest it grows with the feature. Columns: scales 1..n at
+/// radius R, 2R, ..; a side with fewer than 3 points is skipped (boundaries), none: NaN.
+/// Returns n x C; `noise_k` (optional) receives the median sigma at the first scale.
+Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const CurvatureField& field, const CrestPoints& cp,
+                                  const CrestLineParams& params = {}, double* noise_k = nullptr);
 
 /// The sorted-curve knee: values sorted ascending against rank in [0, 1]; in the upper half, a
 /// coarse-to-fine search for the first segment whose slope exceeds `slope_ratio` times the
