@@ -8,8 +8,8 @@
 //      kNN pass (buildNeighborGraph, k = 20), wall and process CPU time (the machine may be
 //      shared: CPU time is the fairer figure), estimator alone and whole pipeline
 //      (kNN + PCA normals + estimator).
-// focal-mf is the focal estimator with FocalParams::matrix_free (rows evaluated on the graph
-// itself, no assembled operator).
+// focal-asm is the focal estimator with FocalParams::matrix_free off (the Laplacian assembled as
+// a sparse matrix on the symmetrised graph; same numbers as focal to round-off, slower).
 // Errors: relative L2 = sqrt(sum (est - exact)^2 / sum exact^2); max = max |est - exact| /
 // max |exact| (crest::detail::compareWithExact, the same metric the tests assert).
 // Usage: bench_estimators [speed_points=1000000] [accuracy_points=20000] [threads=0]
@@ -69,7 +69,7 @@ Input makeInput(const crest::AnalyticSurface& s, int count, double noise, int th
   return in;
 }
 
-const char* kMethods[] = {"jet", "tensor", "focal", "focal-mf"};
+const char* kMethods[] = {"jet", "tensor", "focal", "focal-asm"};
 
 crest::CurvatureField runMethod(int m, const Input& in, int threads) {
   switch (m) {
@@ -78,7 +78,7 @@ crest::CurvatureField runMethod(int m, const Input& in, int threads) {
     case 2: return crest::estimateFocalCurvature(in.samples.points, in.graph, in.guess, {}, threads);
     default: {
       crest::FocalParams p;
-      p.matrix_free = true;
+      p.matrix_free = false;
       return crest::estimateFocalCurvature(in.samples.points, in.graph, in.guess, p, threads);
     }
   }

@@ -74,7 +74,6 @@ void describe(const CurvatureParams& p, Json& j) {
       break;
     case CurvatureMethod::Focal:
       j.value("focal_matrix_free", p.focal.matrix_free).value("focal_refine_normals", p.focal.refine_normals);
-      if (p.focal.matrix_free) j.value("focal_matrix_free_support", p.focal.matrix_free_support);
       break;
   }
   j.value("threads", p.threads);

@@ -21,8 +21,6 @@ void FocalParams::validate() const {
     throw std::invalid_argument("FocalParams.noise_threshold must be finite and >= 0");
   if (!(noisy_kernel_width > 0.0) || !std::isfinite(noisy_kernel_width))
     throw std::invalid_argument("FocalParams.noisy_kernel_width must be a positive finite number");
-  if (!(matrix_free_support > 0.0) || !std::isfinite(matrix_free_support))
-    throw std::invalid_argument("FocalParams.matrix_free_support must be a positive finite number");
   if (normal_degree < 2 || normal_degree > 4) throw std::invalid_argument("FocalParams.normal_degree must be 2, 3 or 4");
   if (jacobian_neighbors < 0) throw std::invalid_argument("FocalParams.jacobian_neighbors must be >= 0");
 }
@@ -35,7 +33,8 @@ Eigen::Matrix3Xf pointwiseNormals(const Eigen::Matrix3Xf& points, const Neighbor
   if (residual) residual->setConstant(graph.size(), std::numeric_limits<float>::quiet_NaN());
   const int nt = detail::resolveThreads(threads);
 #pragma omp parallel for schedule(dynamic, 512) num_threads(nt)
-  for (int i = 0; i < graph.size(); ++i) {
+  for (int pos = 0; pos < graph.size(); ++pos) {
+    const int i = graph.visit(pos);
     const Eigen::Vector3d g = normal_guess.col(i).cast<double>();
     if (!points.col(i).allFinite() || !g.allFinite() || g.squaredNorm() == 0.0) continue;
     Eigen::Vector3d m;
@@ -56,7 +55,8 @@ using detail::resolveThreads;
 Eigen::Matrix3Xf neighbourAverage(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, int threads) {
   Eigen::Matrix3Xf out = points;
 #pragma omp parallel for schedule(static) num_threads(threads)
-  for (int i = 0; i < graph.size(); ++i) {
+  for (int pos = 0; pos < graph.size(); ++pos) {
+    const int i = graph.visit(pos);
     if (!points.col(i).allFinite() || graph.degree(i) == 0) continue;
     Eigen::Vector3d s = points.col(i).cast<double>();
     for (const int* j = graph.begin(i); j != graph.end(i); ++j) s += points.col(*j).cast<double>();
@@ -77,94 +77,6 @@ Eigen::Matrix3Xf spectralLowpass(const Eigen::Matrix3Xf& points, const NeighborG
   return (sp.eigenvectors * coeff).transpose().cast<float>();
 }
 
-// s = -(Delta r) . n and q = -(Delta n) . n at every point, matrix-free on the graph itself:
-// row i uses its own neighbours only (no symmetrisation, no assembly), with the same heat
-// kernel, second-order quadrature correction and self-normalisation as the assembled
-// operator's pointwise rows (crest/laplacian.h), the kernel time tied to the neighbourhood
-// radius r_i (sqrt(t_i) = r_i / support) and a density area weight A_j ~ r_j^2 / degree_j.
-// Exact for quadratic surfaces once the corrected moments vanish:
-//   sum w' (d . n) / (sum w' |d|^2 / 4) = -(k1 + k2),  (n_j - n_i) . n_i = -|S x|^2 / 2 + ...
-void matrixFreeSQ(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, const Eigen::Matrix3Xf& normals,
-                  double support, int threads, Eigen::VectorXd& s_out, Eigen::VectorXd& q_out, std::vector<char>& ok) {
-  const int n = graph.size();
-  s_out.setZero(n);
-  q_out.setZero(n);
-  ok.assign(n, 0);
-  Eigen::VectorXd area(n);
-  for (int i = 0; i < n; ++i) {
-    const int deg = graph.degree(i);
-    area[i] = deg > 0 ? static_cast<double>(graph.sqDistBegin(i)[deg - 1]) / deg : 0.0;
-  }
-#pragma omp parallel num_threads(threads)
-  {
-    std::vector<Eigen::Vector4d> phis;
-    std::vector<double> ws, dn, nn, r2s;
-#pragma omp for schedule(dynamic, 512)
-    for (int i = 0; i < n; ++i) {
-      const int deg = graph.degree(i);
-      const Eigen::Vector3d nrm = normals.col(i).cast<double>();
-      if (deg < 5 || !points.col(i).allFinite() || !nrm.allFinite()) continue;
-      const Eigen::Vector3d p = points.col(i).cast<double>();
-      Eigen::Vector3d e1, e2;
-      detail::tangentBasis(nrm, e1, e2);
-      const double reach2 = graph.sqDistBegin(i)[deg - 1];
-      const double t = reach2 / (support * support);
-      phis.clear();
-      ws.clear();
-      dn.clear();
-      nn.clear();
-      r2s.clear();
-      Eigen::Vector4d first = Eigen::Vector4d::Zero();
-      Eigen::Matrix4d second = Eigen::Matrix4d::Zero();
-      double wsum = 0.0;
-      const int* nb = graph.begin(i);
-      for (int a = 0; a < deg; ++a) {
-        const int j = nb[a];
-        const Eigen::Vector3d nj = normals.col(j).cast<double>();
-        if (!nj.allFinite() || !(area[j] > 0.0)) continue;
-        const Eigen::Vector3d d = points.col(j).cast<double>() - p;
-        const double r2 = d.squaredNorm();
-        const double w = area[j] * std::exp(-r2 / (4.0 * t));
-        const double u = d.dot(e1), v = d.dot(e2);
-        const Eigen::Vector4d phi(u, v, u * u - v * v, 2.0 * u * v);
-        phis.push_back(phi);
-        ws.push_back(w);
-        dn.push_back(d.dot(nrm));
-        nn.push_back((nj - nrm).dot(nrm));
-        r2s.push_back(r2);
-        first += w * phi;
-        second.noalias() += w * phi * phi.transpose();
-        wsum += w;
-      }
-      if (ws.size() < 5 || !(wsum > 0.0)) continue;
-      Eigen::Vector4d c = Eigen::Vector4d::Zero();
-      const double l2 = (second(0, 0) + second(1, 1)) / wsum;
-      if (l2 > 0.0) {
-        const Eigen::Vector4d s4(1.0 / std::sqrt(l2), 1.0 / std::sqrt(l2), 1.0 / l2, 1.0 / l2);
-        const Eigen::Matrix4d a = s4.asDiagonal() * second * s4.asDiagonal();
-        const Eigen::LDLT<Eigen::Matrix4d> ldlt(a);
-        if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-8) c = s4.asDiagonal() * ldlt.solve(-(s4.asDiagonal() * first));
-      }
-      double moment = 0.0, sd = 0.0, sn = 0.0;
-      for (int attempt = 0; attempt < 2; ++attempt) {
-        moment = sd = sn = 0.0;
-        for (std::size_t a = 0; a < ws.size(); ++a) {
-          const double w = ws[a] * (1.0 + c.dot(phis[a]));
-          moment += w * r2s[a];
-          sd += w * dn[a];
-          sn += w * nn[a];
-        }
-        if (moment > 0.0) break;
-        c.setZero();  // a correction that flips the second moment (lopsided rows) is worse than none
-      }
-      if (!(moment > 0.0)) continue;
-      s_out[i] = -sd / (0.25 * moment);
-      q_out[i] = -sn / (0.25 * moment);
-      ok[i] = std::isfinite(s_out[i]) && std::isfinite(q_out[i]);
-    }
-  }
-}
-
 }  // namespace
 
 CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, const NeighborGraph& graph,
@@ -182,7 +94,7 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
   // Normals on the raw points first: their fit residuals measure the noise (see FocalParams).
   bool presmooth = params.presmooth;
   Eigen::VectorXf residual;
-  const bool detect = params.noise_threshold > 0.0 && !params.matrix_free && params.refine_normals;
+  const bool detect = params.noise_threshold > 0.0 && params.refine_normals;
   Eigen::Matrix3Xf normals =
       params.refine_normals
           ? pointwiseNormals(input_points, graph, normal_guess, params.normal_degree, nt, detect ? &residual : nullptr)
@@ -207,26 +119,34 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
     normals = pointwiseNormals(points, graph, normal_guess, params.normal_degree, nt);
   if (progress) progress("curvature", 0.3);
 
-  Eigen::VectorXd kmax(n), kmin(n), sv, qv;
+  Eigen::VectorXd kmax(n), kmin(n), sv(n), qv(n);
   std::vector<char> ok(n, 0);
-  if (params.matrix_free) {
-    matrixFreeSQ(points, graph, normals, params.matrix_free_support, nt, sv, qv, ok);
-  } else {
-    // s and q from one application of the assembled operator to [x y z nx ny nz].
-    const PointLaplacian L = buildPointLaplacian(points, laplacianGraph(points, graph, lp), normals, lp);
-    Eigen::MatrixXd f(n, 6);
-    f.leftCols(3) = points.cast<double>().transpose();
-    f.rightCols(3) = normals.cast<double>().transpose();
+  {
+    // s and q from one application of the operator to [x y z nx ny nz]; the graph is widened
+    // only if its neighbourhoods fall short of the kernel support (not on the 20-NN default).
+    NeighborGraph wide;
+    const bool widen = laplacianNeedsWidening(graph, lp);
+    if (widen) wide = laplacianGraph(points, graph, lp);
+    const NeighborGraph& lg = widen ? wide : graph;
+    Eigen::MatrixXd f(6, n);
+    f.topRows(3) = points.cast<double>();
+    f.bottomRows(3) = normals.cast<double>();
     for (int i = 0; i < n; ++i)
-      if (!f.row(i).allFinite()) f.row(i).setZero();  // invalid points have empty rows anyway
-    const Eigen::MatrixXd lf = L.apply(f);
-    sv.resize(n);
-    qv.resize(n);
+      if (!f.col(i).allFinite()) f.col(i).setZero();  // invalid points have empty rows anyway
+    Eigen::MatrixXd lf;
+    Eigen::VectorXd area;
+    if (params.matrix_free) {
+      lf = applyPointLaplacian(points, lg, normals, f, lp, &area);
+    } else {
+      const PointLaplacian L = buildPointLaplacian(points, lg, normals, lp);
+      lf = L.apply(f.transpose()).transpose();
+      area = L.area;
+    }
     for (int i = 0; i < n; ++i) {
       const Eigen::Vector3d nrm = normals.col(i).cast<double>();
-      sv[i] = -lf.row(i).head<3>().dot(nrm);
-      qv[i] = -lf.row(i).tail<3>().dot(nrm);
-      ok[i] = nrm.allFinite() && L.area[i] > 0.0 && std::isfinite(sv[i]) && std::isfinite(qv[i]);
+      sv[i] = -lf.col(i).head<3>().dot(nrm);
+      qv[i] = -lf.col(i).tail<3>().dot(nrm);
+      ok[i] = nrm.allFinite() && area[i] > 0.0 && std::isfinite(sv[i]) && std::isfinite(qv[i]);
     }
   }
   if (progress) progress("curvature", 0.7);
@@ -246,7 +166,8 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
   const int jn = params.jacobian_neighbors;
   const bool area_element = params.derivative == FocalParams::Derivative::AreaElement;
 #pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
-  for (int i = 0; i < n; ++i) {
+  for (int pos = 0; pos < n; ++pos) {
+    const int i = graph.visit(pos);
     if (!input_points.col(i).allFinite()) {
       out.invalidate(i, EstimateQuality::NonFinitePoint);
       continue;

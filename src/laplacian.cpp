@@ -23,28 +23,43 @@ namespace {
 using detail::resolveThreads;
 
 // Area of the cell {x : x . q <= |q|^2 / 2 for all q} inside the square [-half, half]^2
-// (Sutherland-Hodgman clipping by each bisector).
-double voronoiCellArea(const std::vector<Eigen::Vector2d>& q, double half) {
-  std::vector<Eigen::Vector2d> poly = {{-half, -half}, {half, -half}, {half, half}, {-half, half}};
-  std::vector<Eigen::Vector2d> out;
-  for (const Eigen::Vector2d& s : q) {
-    const double c = 0.5 * s.squaredNorm();
+// (Sutherland-Hodgman clipping by each bisector, on fixed arrays: a convex cell clipped by
+// `count` half-planes has at most 4 + count vertices). A bisector farther from the origin than
+// every vertex (|q| / 2 > max vertex radius) cuts nothing and is skipped; the area is the same.
+double voronoiCellArea(const Eigen::Vector2d* q, int count, double half) {
+  constexpr int kMax = 4 + 64;
+  if (count > kMax - 4) count = kMax - 4;
+  Eigen::Vector2d buf[2][kMax];
+  Eigen::Vector2d* poly = buf[0];
+  Eigen::Vector2d* out = buf[1];
+  poly[0] = {-half, -half};
+  poly[1] = {half, -half};
+  poly[2] = {half, half};
+  poly[3] = {-half, half};
+  int size = 4;
+  double reach2 = 2.0 * half * half;  // max squared vertex radius (an upper bound)
+  for (int s = 0; s < count; ++s) {
+    const double c = 0.5 * q[s].squaredNorm();
     if (!(c > 0.0)) continue;  // a duplicate of the point clips nothing sensible
-    out.clear();
-    for (std::size_t k = 0; k < poly.size(); ++k) {
+    if (0.5 * c > reach2) continue;  // |q|^2 / 4 > max |x|^2
+    int m = 0;
+    for (int k = 0; k < size; ++k) {
       const Eigen::Vector2d& a = poly[k];
-      const Eigen::Vector2d& b = poly[(k + 1) % poly.size()];
-      const double fa = a.dot(s) - c, fb = b.dot(s) - c;
-      if (fa <= 0.0) out.push_back(a);
-      if ((fa < 0.0) != (fb < 0.0)) out.push_back(a + (fa / (fa - fb)) * (b - a));
+      const Eigen::Vector2d& b = poly[k + 1 < size ? k + 1 : 0];
+      const double fa = a.dot(q[s]) - c, fb = b.dot(q[s]) - c;
+      if (fa <= 0.0) out[m++] = a;
+      if ((fa < 0.0) != (fb < 0.0)) out[m++] = a + (fa / (fa - fb)) * (b - a);
     }
-    poly.swap(out);
-    if (poly.size() < 3) return 0.0;
+    std::swap(poly, out);
+    size = m;
+    if (size < 3) return 0.0;
+    reach2 = 0.0;
+    for (int k = 0; k < size; ++k) reach2 = std::max(reach2, poly[k].squaredNorm());
   }
   double area2 = 0.0;
-  for (std::size_t k = 0; k < poly.size(); ++k) {
+  for (int k = 0; k < size; ++k) {
     const Eigen::Vector2d& a = poly[k];
-    const Eigen::Vector2d& b = poly[(k + 1) % poly.size()];
+    const Eigen::Vector2d& b = poly[k + 1 < size ? k + 1 : 0];
     area2 += a.x() * b.y() - b.x() * a.y();
   }
   return 0.5 * std::abs(area2);
@@ -65,8 +80,8 @@ void LaplacianParams::validate() const {
     throw std::invalid_argument("LaplacianParams.support must be >= 2");
   if (correction_order < 0 || correction_order > 2)
     throw std::invalid_argument("LaplacianParams.correction_order must be 0, 1 or 2");
-  if (area_neighbors < 3)
-    throw std::invalid_argument("LaplacianParams.area_neighbors must be >= 3 (got " +
+  if (area_neighbors < 3 || area_neighbors > 64)
+    throw std::invalid_argument("LaplacianParams.area_neighbors must be in [3, 64] (got " +
                                 std::to_string(area_neighbors) + ")");
 }
 
@@ -80,7 +95,8 @@ Eigen::VectorXd pointAreas(const Eigen::Matrix3Xf& points, const NeighborGraph& 
   {
     std::vector<Eigen::Vector2d> q;
 #pragma omp for schedule(dynamic, 512)
-    for (int i = 0; i < n; ++i) {
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = graph.visit(pos);
       const Eigen::Vector3d nrm = normals.col(i).cast<double>();
       const int deg = std::min(graph.degree(i), area_neighbors);
       if (!nrm.allFinite() || deg < 3) continue;
@@ -96,7 +112,7 @@ Eigen::VectorXd pointAreas(const Eigen::Matrix3Xf& points, const NeighborGraph& 
         q.emplace_back(d.dot(e1), d.dot(e2));
       }
       const double half = std::sqrt(static_cast<double>(graph.sqDistBegin(i)[deg - 1]));
-      area[i] = voronoiCellArea(q, half);
+      area[i] = voronoiCellArea(q.data(), static_cast<int>(q.size()), half);
     }
   }
   return area;
@@ -116,7 +132,8 @@ Eigen::VectorXd kernelTimes(const NeighborGraph& graph, const Eigen::VectorXd& a
   const int n = graph.size();
   Eigen::VectorXd t = Eigen::VectorXd::Zero(n);
 #pragma omp parallel for schedule(static) num_threads(resolveThreads(params.threads))
-  for (int i = 0; i < n; ++i) {
+  for (int pos = 0; pos < n; ++pos) {
+    const int i = graph.visit(pos);
     if (!(area[i] > 0.0)) continue;
     double s = area[i];
     int c = 1;
@@ -134,35 +151,154 @@ Eigen::VectorXd kernelTimes(const NeighborGraph& graph, const Eigen::VectorXd& a
 
 }  // namespace
 
-NeighborGraph laplacianGraph(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                             const LaplacianParams& params, bool* widened) {
+bool laplacianNeedsWidening(const NeighborGraph& graph, const LaplacianParams& params) {
   params.validate();
-  const int need = laplacianNeighbors(params);
   // Cheap test on a uniform-density estimate: the graph reaches far enough when its mean
   // neighbourhood radius covers support * sqrt(t) at the mean spacing.
   const double h = graph.meanSpacing();
-  const std::vector<float> radius = graph.neighborhoodRadius();
   // Voronoi area ~ (1.0-1.1) x nearest-neighbour distance squared on random samples; use the
   // mean kNN radius against the needed support computed from the mean area ~ (1.1 h)^2.
-  int shortfall = 0, counted = 0;
   const double required = params.support * params.kernel_width * 1.1 * h;
-  for (float r : radius)
-    if (r > 0.0f) {
-      ++counted;
-      if (r < required) ++shortfall;
-    }
-  const bool wide = counted == 0 || shortfall <= counted / 100;
-  if (widened) *widened = !wide;
-  if (wide) return graph;
-  return buildNeighborGraph(points, NeighborhoodParams::knn(std::max(need, 8)), params.threads);
+  int shortfall = 0, counted = 0;
+  for (int i = 0; i < graph.size(); ++i) {
+    const int deg = graph.degree(i);
+    if (deg == 0) continue;
+    const double r = std::sqrt(static_cast<double>(graph.sqDistBegin(i)[deg - 1]));
+    if (!(r > 0.0)) continue;
+    ++counted;
+    if (r < required) ++shortfall;
+  }
+  return !(counted == 0 || shortfall <= counted / 100);
 }
+
+NeighborGraph laplacianGraph(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                             const LaplacianParams& params, bool* widened) {
+  const bool widen = laplacianNeedsWidening(graph, params);
+  if (widened) *widened = widen;
+  if (!widen) return graph;
+  return buildNeighborGraph(points, NeighborhoodParams::knn(std::max(laplacianNeighbors(params), 8)), params.threads);
+}
+
+namespace {
+
+// One heat-kernel row: point i over the neighbour list nb[0..deg). Kept neighbours (inside the
+// cut, with an area) go to cols / value (the symmetric S_ij) / strong (the quadrature-corrected
+// pointwise weight, already divided by the normalisation); diag and strong_diag are minus the
+// row sums, mass is M_i. Shared by the assembled operator (on the symmetrised graph) and the
+// matrix-free evaluation (on the graph as given), so both compute exactly the same rows on the
+// same neighbour lists.
+struct HeatRow {
+  std::vector<int> cols;
+  std::vector<double> value, strong;
+  std::vector<Eigen::Vector4d> phi;
+  std::vector<double> r2;
+  double diag = 0.0, strong_diag = 0.0, mass = 1.0;
+};
+
+void heatKernelRow(int i, const Eigen::Matrix3Xf& points, const Eigen::Matrix3Xf& normals, const int* nb, int deg,
+                   const int* nb2, int deg2, const Eigen::VectorXd& area, const Eigen::VectorXd& t, const LaplacianParams& params, HeatRow& row) {
+  row.cols.clear();
+  row.value.clear();
+  row.strong.clear();
+  row.phi.clear();
+  row.r2.clear();
+  row.diag = row.strong_diag = 0.0;
+  row.mass = 1.0;
+  if (!(area[i] > 0.0)) return;
+  const double cut2 = params.support * params.support;
+  const bool self_normalized = params.normalization == LaplacianParams::Normalization::SelfNormalized;
+  const Eigen::Vector3d p = points.col(i).cast<double>();
+  const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+  const Eigen::Vector3d e1 =
+      (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(nrm).normalized();
+  const Eigen::Vector3d e2 = nrm.cross(e1);
+  double sym_moment = 0.0;
+  // Moments of the basis phi = (u, v, u^2 - v^2, 2 u v) for the quadrature correction.
+  Eigen::Vector4d first = Eigen::Vector4d::Zero();
+  Eigen::Matrix4d second = Eigen::Matrix4d::Zero();
+  for (int a = 0; a < deg + deg2; ++a) {
+    const int j = a < deg ? nb[a] : nb2[a - deg];
+    if (!(area[j] > 0.0)) continue;
+    const double tij = 0.5 * (t[i] + t[j]);
+    const Eigen::Vector3d d = points.col(j).cast<double>() - p;
+    const double r2 = d.squaredNorm();
+    if (r2 >= cut2 * tij) continue;
+    const double w = area[i] * area[j] * std::exp(-r2 / (4.0 * tij)) / (4.0 * M_PI * tij * tij);
+    const Eigen::Vector2d u(d.dot(e1), d.dot(e2));
+    const Eigen::Vector4d phi(u.x(), u.y(), u.x() * u.x() - u.y() * u.y(), 2.0 * u.x() * u.y());
+    row.cols.push_back(j);
+    row.value.push_back(w);
+    row.phi.push_back(phi);
+    row.r2.push_back(r2);
+    row.diag -= w;
+    sym_moment += w * r2;
+    first += w * phi;
+    second.noalias() += w * phi * phi.transpose();
+  }
+  // Quadrature correction of the pointwise row: w'_j = w_j (1 + c . phi_j) with c making the
+  // corrected moments of phi vanish. Order 1 (u, v): without it the first-moment error
+  // (cell centroids are not the samples) makes the tangential part of Delta x grow like
+  // 1 / h. Order 2 (adds the traceless second moments): random samples have
+  // <u^2> != <v^2>, which leaks (k1 - k2) into the normal part (a floor of ~2 % in H on
+  // the ellipsoid at fixed t / h^2, not shrinking with density).
+  Eigen::Vector4d c = Eigen::Vector4d::Zero();
+  if (params.correction_order > 0) {
+    // Scale-free conditioning: phi scaled by powers of the kernel's RMS radius l.
+    const double l2 = -row.diag > 0.0 ? (second(0, 0) + second(1, 1)) / (-row.diag) : 0.0;
+    if (l2 > 0.0) {
+      const Eigen::Vector4d s4(1.0 / std::sqrt(l2), 1.0 / std::sqrt(l2), 1.0 / l2, 1.0 / l2);
+      const Eigen::Matrix4d a = s4.asDiagonal() * second * s4.asDiagonal();
+      const Eigen::Vector4d rhs = -(s4.asDiagonal() * first);
+      if (params.correction_order == 1) {
+        const Eigen::LDLT<Eigen::Matrix2d> ldlt(a.topLeftCorner<2, 2>());
+        if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-8)
+          c.head<2>() = s4.head<2>().asDiagonal() * ldlt.solve(rhs.head<2>());
+      } else {
+        const Eigen::LDLT<Eigen::Matrix4d> ldlt(a);
+        if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-8) c = s4.asDiagonal() * ldlt.solve(rhs);
+      }
+    }
+  }
+  const std::size_t kept = row.cols.size();
+  row.strong.resize(kept);
+  double moment = 0.0;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    row.strong_diag = 0.0;
+    moment = 0.0;
+    for (std::size_t a = 0; a < kept; ++a) {
+      const double w = row.value[a] * (1.0 + c.dot(row.phi[a]));
+      row.strong[a] = w;
+      row.strong_diag -= w;
+      moment += w * row.r2[a];
+    }
+    // A correction that flips the sign of the second moment (a lopsided neighbourhood, e.g.
+    // on a boundary) is worse than none.
+    if (moment > 0.0 && row.strong_diag < 0.0) break;
+    c.setZero();
+  }
+  const double absolute_scale = 1.0 - truncatedMomentLoss(params.support);
+  const double norm = self_normalized ? (moment > 0.0 ? 0.25 * moment : 1.0) : area[i] * absolute_scale;
+  for (double& w : row.strong) w /= norm;
+  row.strong_diag /= norm;
+  if (self_normalized)
+    row.mass = sym_moment > 0.0 ? 0.25 * sym_moment : 1.0;
+  else
+    row.mass = area[i] * absolute_scale;
+}
+
+void checkSizes(const char* who, const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                const Eigen::Matrix3Xf& normals) {
+  if (points.cols() != graph.size() || normals.cols() != graph.size())
+    throw std::invalid_argument(std::string(who) + ": points, graph and normals differ in size");
+}
+
+}  // namespace
 
 PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                    const Eigen::Matrix3Xf& normals, const LaplacianParams& params) {
   params.validate();
+  checkSizes("buildPointLaplacian", points, graph, normals);
   const int n = graph.size();
-  if (points.cols() != n || normals.cols() != n)
-    throw std::invalid_argument("buildPointLaplacian: points, graph and normals differ in size");
   const int threads = resolveThreads(params.threads);
 
   PointLaplacian L;
@@ -170,10 +306,8 @@ PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const Neighbo
   L.t = kernelTimes(graph, L.area, params);
   const NeighborGraph sym = graph.symmetrized();
   const double cut2 = params.support * params.support;
-  const double absolute_scale = 1.0 - truncatedMomentLoss(params.support);
 
-  // Row i: its neighbours inside the cut, column-sorted, plus the diagonal. `value` holds the
-  // symmetric S_ij, `strong` the pointwise operator row (first-order corrected, normalised).
+  // Row i: its neighbours inside the cut, column-sorted, plus the diagonal.
   struct Entry {
     int col;
     double value;
@@ -183,91 +317,23 @@ PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const Neighbo
   std::vector<std::vector<Entry>> rows(n);
   L.mass = Eigen::VectorXd::Ones(n);
   std::vector<char> short_support(n, 0);
-  const bool self_normalized = params.normalization == LaplacianParams::Normalization::SelfNormalized;
 #pragma omp parallel num_threads(threads)
   {
-    std::vector<Eigen::Vector4d> tangent;
+    HeatRow hr;
 #pragma omp for schedule(dynamic, 512)
-    for (int i = 0; i < n; ++i) {
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = sym.visit(pos);
       auto& row = rows[i];
-      if (!(L.area[i] > 0.0)) {
-        row.push_back({i, 0.0, 0.0});
-        continue;
-      }
-      const Eigen::Vector3d p = points.col(i).cast<double>();
-      const Eigen::Vector3d nrm = normals.col(i).cast<double>();
-      const Eigen::Vector3d e1 =
-          (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(nrm).normalized();
-      const Eigen::Vector3d e2 = nrm.cross(e1);
-      double diag = 0.0, moment = 0.0, sym_moment = 0.0;
-      // Moments of the basis phi = (u, v, u^2 - v^2, 2 u v) for the quadrature correction.
-      Eigen::Vector4d first = Eigen::Vector4d::Zero();
-      Eigen::Matrix4d second = Eigen::Matrix4d::Zero();
-      tangent.clear();
-      const int* nb = sym.begin(i);
       const int deg = sym.degree(i);
-      for (int a = 0; a < deg; ++a) {
-        const int j = nb[a];
-        if (!(L.area[j] > 0.0)) continue;
-        const double tij = 0.5 * (L.t[i] + L.t[j]);
-        const Eigen::Vector3d d = points.col(j).cast<double>() - p;
-        const double r2 = d.squaredNorm();
-        if (r2 >= cut2 * tij) continue;
-        const double w = L.area[i] * L.area[j] * std::exp(-r2 / (4.0 * tij)) / (4.0 * M_PI * tij * tij);
-        const Eigen::Vector2d u(d.dot(e1), d.dot(e2));
-        const Eigen::Vector4d phi(u.x(), u.y(), u.x() * u.x() - u.y() * u.y(), 2.0 * u.x() * u.y());
-        row.push_back({j, w, 0.0});
-        tangent.push_back(phi);
-        diag -= w;
-        sym_moment += w * r2;
-        first += w * phi;
-        second += w * phi * phi.transpose();
-      }
-      // Quadrature correction of the pointwise row: w'_j = w_j (1 + c . phi_j) with c making the
-      // corrected moments of phi vanish. Order 1 (u, v): without it the first-moment error
-      // (cell centroids are not the samples) makes the tangential part of Delta x grow like
-      // 1 / h. Order 2 (adds the traceless second moments): random samples have
-      // <u^2> != <v^2>, which leaks (k1 - k2) into the normal part (a floor of ~2 % in H on
-      // the ellipsoid at fixed t / h^2, not shrinking with density).
-      const int m = params.correction_order == 0 ? 0 : (params.correction_order == 1 ? 2 : 4);
-      Eigen::Vector4d c = Eigen::Vector4d::Zero();
-      if (m > 0) {
-        // Scale-free conditioning: phi scaled by powers of the kernel's RMS radius l.
-        const double l2 = -diag > 0.0 ? (second(0, 0) + second(1, 1)) / (-diag) : 0.0;
-        if (l2 > 0.0) {
-          const Eigen::Vector4d s4(1.0 / std::sqrt(l2), 1.0 / std::sqrt(l2), 1.0 / l2, 1.0 / l2);
-          const Eigen::MatrixXd a = (s4.asDiagonal() * second * s4.asDiagonal()).topLeftCorner(m, m);
-          const Eigen::VectorXd rhs = -(s4.asDiagonal() * first).head(m);
-          Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
-          if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-8)
-            c.head(m) = s4.head(m).asDiagonal() * ldlt.solve(rhs);
-        }
-      }
-      double strong_diag = 0.0;
-      for (int attempt = 0; attempt < 2; ++attempt) {
-        strong_diag = 0.0;
-        moment = 0.0;
-        for (std::size_t a = 0; a < tangent.size(); ++a) {
-          const double w = row[a].value * (1.0 + c.dot(tangent[a]));
-          row[a].strong = w;
-          strong_diag -= w;
-          moment += w * (points.col(row[a].col).cast<double>() - p).squaredNorm();
-        }
-        // A correction that flips the sign of the second moment (a lopsided neighbourhood, e.g.
-        // on a boundary) is worse than none.
-        if (moment > 0.0 && strong_diag < 0.0) break;
-        c.setZero();
-      }
-      row.push_back({i, diag, strong_diag});
-      const double norm = self_normalized ? (moment > 0.0 ? 0.25 * moment : 1.0) : L.area[i] * absolute_scale;
-      for (Entry& e : row) e.strong /= norm;
+      heatKernelRow(i, points, normals, sym.begin(i), deg, nullptr, 0, L.area, L.t, params, hr);
+      row.reserve(hr.cols.size() + 1);
+      for (std::size_t a = 0; a < hr.cols.size(); ++a) row.push_back({hr.cols[a], hr.value[a], hr.strong[a]});
+      row.push_back({i, hr.diag, hr.strong_diag});
       std::sort(row.begin(), row.end());
+      if (!(L.area[i] > 0.0)) continue;
       const double reach2 = deg > 0 ? static_cast<double>(sym.sqDistBegin(i)[deg - 1]) : 0.0;
       short_support[i] = reach2 < cut2 * L.t[i];
-      if (self_normalized)
-        L.mass[i] = sym_moment > 0.0 ? 0.25 * sym_moment : 1.0;
-      else
-        L.mass[i] = L.area[i] * absolute_scale;
+      L.mass[i] = hr.mass;
     }
   }
   for (char s : short_support) L.undersupported += s;
@@ -297,6 +363,43 @@ PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const Neighbo
     }
   }
   return L;
+}
+
+Eigen::MatrixXd applyPointLaplacian(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                    const Eigen::Matrix3Xf& normals, const Eigen::MatrixXd& f,
+                                    const LaplacianParams& params, Eigen::VectorXd* area_out) {
+  params.validate();
+  checkSizes("applyPointLaplacian", points, graph, normals);
+  const int n = graph.size();
+  if (f.cols() != n) throw std::invalid_argument("applyPointLaplacian: f must have one column per point");
+  const int threads = resolveThreads(params.threads);
+  const Eigen::VectorXd area = pointAreas(points, graph, normals, params.area_neighbors, threads);
+  const Eigen::VectorXd t = kernelTimes(graph, area, params);
+  // The rows of the symmetric closure: each point's own neighbours plus the points that have it
+  // as a neighbour (a tenth more on a kNN graph), without building symmetrized(). Measured
+  // (clean ellipsoid, 20k, focal): the graph's own rows alone give the same k rel L2 (0.0255)
+  // but twice the max-norm error of k_max (0.17 vs 0.08).
+  const NeighborGraph extra = graph.missingReverse();
+  const int m = static_cast<int>(f.rows());
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(m, n);
+#pragma omp parallel num_threads(threads)
+  {
+    HeatRow hr;
+    Eigen::VectorXd acc(m);
+#pragma omp for schedule(dynamic, 512)
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = graph.visit(pos);
+      heatKernelRow(i, points, normals, graph.begin(i), graph.degree(i), extra.begin(i), extra.degree(i), area, t, params,
+                    hr);
+      if (hr.cols.empty()) continue;
+      // sum_j w'_j (f_j - f_i): the row sums to zero, so this is the matrix row times f.
+      acc.setZero();
+      for (std::size_t a = 0; a < hr.cols.size(); ++a) acc.noalias() += hr.strong[a] * (f.col(hr.cols[a]) - f.col(i));
+      out.col(i) = acc;
+    }
+  }
+  if (area_out) *area_out = area;
+  return out;
 }
 
 namespace {

@@ -154,6 +154,7 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
         }
       }
     }
+    g.visit_order = order;
     return g;
   }
 
@@ -180,7 +181,9 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
       if (params.max_k > 0 && static_cast<int>(out.size()) > params.max_k) out.resize(params.max_k);
     }
   }
-  return fromLists(lists);
+  NeighborGraph g = fromLists(lists);
+  g.visit_order = order;
+  return g;
 }
 
 NeighborGraph buildOrganizedNeighborGraph(const Eigen::Matrix3Xf& points, int width, int height,
@@ -265,6 +268,46 @@ NeighborGraph NeighborGraph::symmetrized() const {
       g.indices[g.offsets[i] + t] = buf[start[i] + t].second;
       g.sq_dists[g.offsets[i] + t] = buf[start[i] + t].first;
     }
+  g.visit_order = visit_order;
+  return g;
+}
+
+NeighborGraph NeighborGraph::missingReverse() const {
+  const int n = size();
+  const std::int64_t edges = numEdges();
+  // Is the mirror of edge o (i -> j) in row j? Rows are sorted by distance and the squared
+  // distance of a pair is the same float both ways, so look only among equal distances.
+  std::vector<char> missing(edges, 0);
+#pragma omp parallel for schedule(dynamic, 1024)
+  for (int pos = 0; pos < n; ++pos) {
+    const int i = visit(pos);
+    for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o) {
+      const int j = indices[o];
+      const float* b = sq_dists.data() + offsets[j];
+      const float* e = sq_dists.data() + offsets[j + 1];
+      const auto [lo, hi] = std::equal_range(b, e, sq_dists[o]);
+      bool found = false;
+      for (const float* q = lo; q != hi && !found; ++q) found = indices[offsets[j] + (q - b)] == i;
+      missing[o] = !found;
+    }
+  }
+  NeighborGraph g;
+  g.offsets.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i)
+    for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o)
+      if (missing[o]) ++g.offsets[indices[o] + 1];
+  for (int i = 0; i < n; ++i) g.offsets[i + 1] += g.offsets[i];
+  g.indices.resize(g.offsets.back());
+  g.sq_dists.resize(g.offsets.back());
+  std::vector<std::int64_t> fill(g.offsets.begin(), g.offsets.end() - 1);
+  for (int i = 0; i < n; ++i)
+    for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o)
+      if (missing[o]) {
+        const std::int64_t f = fill[indices[o]]++;
+        g.indices[f] = i;
+        g.sq_dists[f] = sq_dists[o];
+      }
+  g.visit_order = visit_order;
   return g;
 }
 

@@ -40,9 +40,6 @@ TEST(FocalCurvature, ParamsValidate) {
   p.lowpass_modes = -1;
   EXPECT_THROW(p.validate(), std::invalid_argument);
   p = {};
-  p.matrix_free_support = 0;
-  EXPECT_THROW(p.validate(), std::invalid_argument);
-  p = {};
   p.laplacian.kernel_width = -1;
   EXPECT_THROW(p.validate(), std::invalid_argument);
 }
@@ -140,18 +137,25 @@ TEST(FocalCurvature, AreaElementSignOnEllipsoid) {
   EXPECT_LT(e.e_min_signed_l2, 0.46);
 }
 
-// Matrix-free rows on the 20-NN graph (measured k 0.0291, max-norm k_max 0.41).
-TEST(FocalCurvature, MatrixFreeOnEllipsoid) {
+// The matrix-free rows (default) and the assembled sparse operator are the same operator: the
+// estimates agree to float rounding.
+TEST(FocalCurvature, MatrixFreeEqualsAssembled) {
   const auto ell = crest::makeEllipsoid();
-  const Cloud c = makeCloud(*ell, 20000);
-  crest::FocalParams p;
-  p.matrix_free = true;
-  const auto e = run(c, p);
-  print("ellipsoid 20k matrix-free", e);
-  EXPECT_EQ(e.invalid, 0);
-  EXPECT_LT(e.k_l2, 0.03);
-  EXPECT_LT(e.k_max_inf, 0.45);
-  EXPECT_LT(e.e_max_signed_l2, 0.25);
+  const Cloud c = makeCloud(*ell, 5000);
+  crest::FocalParams asm_params;
+  asm_params.matrix_free = false;
+  const crest::CurvatureField a = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, {}, 1);
+  const crest::CurvatureField b = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, asm_params, 1);
+  ASSERT_EQ(a.quality, b.quality);
+  double dk = 0, de = 0;
+  for (int i = 0; i < a.size(); ++i) {
+    if (!a.valid(i)) continue;
+    dk = std::max({dk, double(std::abs(a.k_max[i] - b.k_max[i])), double(std::abs(a.k_min[i] - b.k_min[i]))});
+    de = std::max(de, double(std::abs(a.e_max[i] - b.e_max[i])));
+  }
+  std::printf("  matrix-free vs assembled: max |dk| %.2e max |de_max| %.2e\n", dk, de);
+  EXPECT_LT(dk, 1e-4);
+  EXPECT_LT(de, 1e-2);
 }
 
 TEST(FocalCurvature, IndependentOfThreads) {
@@ -220,29 +224,6 @@ TEST(FocalCurvature, DISABLED_SpeedStudy) {
     crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, p, 1);
     std::printf("    whole estimator %.2f\n", sec(t5, now()));
   }
-}
-
-TEST(FocalCurvature, DISABLED_MatrixFreeStudy) {
-  const auto ell = crest::makeEllipsoid();
-  const auto monge = crest::makeSurface("monge_patch");
-  const Cloud ce = makeCloud(*ell, 20000, 0.0);
-  const Cloud cm = makeCloud(*monge, 20000, 0.0);
-  const Cloud big = makeCloud(*ell, 200000, 0.0);
-  for (double support : {2.0, 2.5, 3.0, 3.5, 4.0}) {
-    crest::FocalParams p;
-    p.matrix_free_support = support;
-    char name[64];
-    std::snprintf(name, sizeof name, "matrix-free support %.1f", support);
-    print(name, run(ce, p));
-    print("  monge patch", run(cm, p, 0.1));
-    const auto t0 = std::chrono::steady_clock::now();
-    crest::estimateFocalCurvature(big.samples.points, big.graph, big.guess, p, 1);
-    std::printf("    200k 1 thread %.2f s\n", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
-  crest::FocalParams p;
-  p.matrix_free = false;
-  print("assembled", run(ce, p));
-  print("  monge patch", run(cm, p, 0.1));
 }
 
 TEST(FocalCurvature, DISABLED_NoiseStudy) {

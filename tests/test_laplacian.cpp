@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <cstdio>
 #include <random>
+#include <algorithm>
+#include <vector>
 
 namespace {
 
@@ -147,11 +149,42 @@ TEST(Laplacian, RowsSumToZeroAndStiffnessIsSymmetric) {
   // Negative semidefinite: off-diagonal weights are non-negative, diagonal = -row sum.
   for (int i = 0; i < L.stiffness.outerSize(); ++i)
     for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(L.stiffness, i); it; ++it)
-      if (it.col() != i) ASSERT_GE(it.value(), 0.0);
+      if (it.col() != i) {
+        ASSERT_GE(it.value(), 0.0);
+      }
   // A few points have a locally larger spacing than the kNN count was sized for.
   EXPECT_LT(L.undersupported, p.cols() / 20);
   // The pointwise operator annihilates constants too.
   EXPECT_LT((L.pointwise * ones).cwiseAbs().maxCoeff(), 1e-9 * L.pointwise.diagonal().cwiseAbs().maxCoeff());
+}
+
+// The matrix-free evaluation computes the assembled pointwise rows: the graph's own neighbours
+// plus missingReverse() are exactly the symmetrised neighbourhoods, and applyPointLaplacian
+// equals pointwise * f to round-off (summation order only).
+TEST(Laplacian, MatrixFreeEqualsAssembled) {
+  const Eigen::Matrix3Xf p = randomSphere(4000, 21);
+  auto params = serialParams();
+  params.support = 3.5;
+  const crest::NeighborGraph g = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(20), 1);
+  const crest::NeighborGraph sym = g.symmetrized(), extra = g.missingReverse();
+  ASSERT_EQ(g.numEdges() + extra.numEdges(), sym.numEdges());
+  for (int i = 0; i < g.size(); ++i) {
+    std::vector<int> a(g.begin(i), g.end(i)), b(sym.begin(i), sym.end(i));
+    a.insert(a.end(), extra.begin(i), extra.end(i));
+    std::sort(a.begin(), a.end());
+    std::sort(b.begin(), b.end());
+    ASSERT_EQ(a, b) << i;
+  }
+  const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, params);
+  Eigen::MatrixXd f(4, p.cols());
+  f.topRows(3) = p.cast<double>();
+  f.row(3) = p.row(0).cast<double>().array().square().matrix();
+  const Eigen::MatrixXd mf = crest::applyPointLaplacian(p, g, p, f, params);
+  const Eigen::MatrixXd as = L.apply(f.transpose()).transpose();
+  EXPECT_LT((mf - as).cwiseAbs().maxCoeff(), 1e-10 * as.cwiseAbs().maxCoeff());
+  auto two = params;
+  two.threads = 2;
+  EXPECT_EQ(crest::applyPointLaplacian(p, g, p, f, two), mf);  // independent of the thread count
 }
 
 // The default graph of 16 neighbours is too short for the kernel: laplacianGraph widens it.

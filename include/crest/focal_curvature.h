@@ -46,21 +46,16 @@ struct FocalParams {
     /// division by k_max - k_min, so it stays finite at umbilics).
     NormalComponent,
   };
-  /// The assembled operator (used when matrix_free is false). Its kernel is cut at 3.5 sqrt(t)
-  /// here instead of the Laplacian's default 5 (the self-normalisation absorbs the cut): on
-  /// the 20-NN graph no widening is needed. Measured (clean ellipsoid, 20k points): k rel L2
-  /// 0.0254 vs 0.0272, 3x less time at 200k points; the max-norm of e_min is worse (2.8 vs 0.7).
+  /// The Laplacian. Its kernel is cut at 3.5 sqrt(t) here instead of the Laplacian's default
+  /// 5 (the self-normalisation absorbs the cut): on the 20-NN graph no widening is needed.
+  /// Measured (clean ellipsoid, 20k points): k rel L2 0.0254 vs 0.0272, 3x less time at 200k
+  /// points; the max-norm of e_min is worse (2.8 vs 0.7).
   LaplacianParams laplacian = focalLaplacianDefaults();
-  /// Evaluate Delta r and Delta n row by row on the graph itself (same heat kernel, quadrature
-  /// correction and self-normalisation as the assembled pointwise operator, density area
-  /// weights instead of Voronoi cells, no widening, no sparse matrices). false: assemble the
-  /// crest/laplacian.h operator on laplacianGraph() (the one with the convergence proofs).
-  /// Measured (clean ellipsoid, 20k points): k rel L2 0.0291 vs 0.0254 assembled, but max-norm
-  /// errors of k 5x larger (0.41 vs 0.08): off by default.
-  bool matrix_free = false;
-  /// Matrix-free kernel: sqrt(t_i) = (farthest graph neighbour) / matrix_free_support
-  /// (2.0 / 2.5 / 3.0 / 3.5 / 4.0 measured k 0.0299 / 0.0292 / 0.0291 / 0.0315 / 0.17).
-  double matrix_free_support = 3.0;
+  /// Evaluate Delta r and Delta n row by row (applyPointLaplacian: the same rows as the
+  /// assembled operator, no symmetrised graph, no sparse matrix). false: assemble
+  /// buildPointLaplacian() and multiply. Same result to round-off (tests/test_focal_curvature);
+  /// matrix-free is the faster one (apps/bench_estimators).
+  bool matrix_free = true;
   /// Project Delta r and Delta n on a normal fitted at the point itself (a degree-2 jet);
   /// false: use the given normals as they are. The PCA normal of a neighbourhood is the normal
   /// at its centroid and biases H by 4-16 % (research notes §3.6), so keep this on unless the
@@ -78,7 +73,7 @@ struct FocalParams {
   /// Neighbours used for the focal Jacobian: the first `jacobian_neighbors` of the graph
   /// (0 = all). At least 3 same-sign neighbours are needed.
   int jacobian_neighbors = 0;
-  /// Noise adaptation (assembled operator only). eta = median over the points of the RMS residual
+  /// Noise adaptation. eta = median over the points of the RMS residual
   /// of the pointwise normal fits / (2 x mean nearest-neighbour distance), about sigma / mean
   /// spacing for noise along the normal. If eta > noise_threshold, presmooth is switched on and
   /// the kernel widened to noisy_kernel_width. Measured (ellipsoid, 20k points, 0.2-spacing

@@ -83,6 +83,10 @@ Eigen::VectorXd pointAreas(const Eigen::Matrix3Xf& points, const NeighborGraph& 
 /// (pi support^2 kernel_width^2 points, plus 25 % margin for sampling irregularity).
 int laplacianNeighbors(const LaplacianParams& params);
 
+/// Whether `graph`'s neighbourhoods fall short of the kernel support (more than 1 % of the
+/// points below support * sqrt(t) at the mean spacing), i.e. whether laplacianGraph() widens it.
+bool laplacianNeedsWidening(const NeighborGraph& graph, const LaplacianParams& params);
+
 /// The graph the Laplacian should be built on: `graph` itself when its neighbourhoods reach
 /// the kernel support, otherwise a kNN graph with laplacianNeighbors(params) neighbours.
 /// `widened` (optional) tells which happened.
@@ -94,6 +98,15 @@ NeighborGraph laplacianGraph(const Eigen::Matrix3Xf& points, const NeighborGraph
 /// area estimate.
 PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                    const Eigen::Matrix3Xf& normals, const LaplacianParams& params = {});
+
+/// Delta f at the points without assembling anything: the pointwise rows of
+/// buildPointLaplacian() computed on the fly (over the symmetric closure of `graph`, from
+/// graph.missingReverse(); not widened) and applied to f (m x N: one function per row, one point
+/// per column, like the point matrix). Equals buildPointLaplacian(...).apply(f^T)^T up to
+/// round-off (summation order). `area` (optional) receives A_i.
+Eigen::MatrixXd applyPointLaplacian(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                    const Eigen::Matrix3Xf& normals, const Eigen::MatrixXd& f,
+                                    const LaplacianParams& params = {}, Eigen::VectorXd* area = nullptr);
 
 /// Smallest eigenpairs of -L, i.e. of the generalised problem -S phi = lambda M phi, computed
 /// with Spectra (shift-invert on M^-1/2 (-S) M^-1/2, sparse Cholesky).

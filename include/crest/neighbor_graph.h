@@ -44,7 +44,14 @@ struct NeighborGraph {
   std::vector<int> indices;              ///< neighbour indices.
   std::vector<float> sq_dists;           ///< squared distances, same layout as indices.
 
+  /// A cache-friendly order to visit the points in: the Morton order buildNeighborGraph()
+  /// queried them in (consecutive points are close, so their neighbours stay in cache on a
+  /// randomly ordered cloud). Empty: visit 0..N-1. Changes speed only, never results.
+  std::vector<int> visit_order;
+
   int size() const { return static_cast<int>(offsets.size()) - 1; }
+  /// The point to visit at position pos of the loop (see visit_order).
+  int visit(int pos) const { return visit_order.empty() ? pos : visit_order[pos]; }
   std::int64_t numEdges() const { return offsets.back(); }
   int degree(int i) const { return static_cast<int>(offsets[i + 1] - offsets[i]); }
   const int* begin(int i) const { return indices.data() + offsets[i]; }
@@ -53,6 +60,11 @@ struct NeighborGraph {
 
   /// The symmetric closure: j in N(i) or i in N(j). Neighbours sorted by distance.
   NeighborGraph symmetrized() const;
+  /// The edges the symmetric closure adds: j -> i for every edge i -> j whose mirror is
+  /// missing. Rows hold them in increasing i (not sorted by distance). Together with the graph
+  /// itself this is the neighbourhood of symmetrized(), without sorting or copying the graph
+  /// (on a 20-NN graph about a quarter of its size).
+  NeighborGraph missingReverse() const;
   /// Mean over points with neighbours of the distance to the nearest neighbour.
   double meanSpacing() const;
   /// Per point: distance to the farthest neighbour in the graph (0 if none).

@@ -65,11 +65,14 @@ namespace detail {
 /// `nb` gives `count` neighbour indices into `points`. Returns false (normal untouched) if fewer
 /// samples than coefficients or the system is singular.
 /// `residual` (optional): RMS height residual of the last fit, in length units.
-inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, const int* nb, int count,
-                      const Eigen::Vector3d& guess, int degree, Eigen::Vector3d& normal, double* residual = nullptr) {
-  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 15, 15>;
-  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 15, 1>;
-  const int terms = (degree + 1) * (degree + 2) / 2;
+/// One degree's fit with fixed-size matrices (6 / 10 / 15 coefficients): the dynamic-size version
+/// spent most of its time in size bookkeeping (measured 15 % of the focal estimator).
+template <int Degree>
+bool jetNormalFixed(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, const int* nb, int count,
+                    const Eigen::Vector3d& guess, Eigen::Vector3d& normal, double* residual) {
+  constexpr int terms = (Degree + 1) * (Degree + 2) / 2;
+  using Mat = Eigen::Matrix<double, terms, terms>;
+  using Vec = Eigen::Matrix<double, terms, 1>;
   if (count < terms + 1) return false;
   double r2 = 0.0;
   for (int a = 0; a < count; ++a) r2 = std::max(r2, (points.col(nb[a]).cast<double>() - p).squaredNorm());
@@ -79,28 +82,28 @@ inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, 
   for (int pass = 0; pass < 2; ++pass) {
     Eigen::Vector3d e1, e2;
     tangentBasis(n, e1, e2);
-    Mat ata = Mat::Zero(terms, terms);
-    Vec atb = Vec::Zero(terms);
-    Vec row(terms);
+    Mat ata = Mat::Zero();
+    Vec atb = Vec::Zero();
+    Vec row;
     double zz = 0.0;
     for (int a = 0; a < count; ++a) {
       const Eigen::Vector3d d = (points.col(nb[a]).cast<double>() - p) * inv_r;
       const double x = d.dot(e1), y = d.dot(e2), z = d.dot(n);
       double xp[5] = {1, x, 0, 0, 0}, yp[5] = {1, y, 0, 0, 0};
-      for (int k = 2; k <= degree; ++k) {
+      for (int k = 2; k <= Degree; ++k) {
         xp[k] = xp[k - 1] * x;
         yp[k] = yp[k - 1] * y;
       }
       int t = 0;
-      for (int k = 0; k <= degree; ++k)  // monomials x^(k-j) y^j by total degree: 1, x, y, x^2, ...
+      for (int k = 0; k <= Degree; ++k)  // monomials x^(k-j) y^j by total degree: 1, x, y, x^2, ...
         for (int j = 0; j <= k; ++j) row[t++] = xp[k - j] * yp[j];
-      ata.noalias() += row * row.transpose();
+      ata.template selfadjointView<Eigen::Lower>().rankUpdate(row);
       atb.noalias() += z * row;
       zz += z * z;
     }
     // p itself is a sample too (z = 0 at the origin).
     ata(0, 0) += 1.0;
-    const Eigen::LDLT<Mat> ldlt(ata);
+    const Eigen::LDLT<Mat, Eigen::Lower> ldlt(ata);
     if (ldlt.info() != Eigen::Success) return false;
     const Vec c = ldlt.solve(atb);
     if (!c.allFinite()) return false;
@@ -113,6 +116,16 @@ inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, 
   }
   normal = n.dot(guess) >= 0.0 ? n : -n;
   return true;
+}
+
+inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, const int* nb, int count,
+                      const Eigen::Vector3d& guess, int degree, Eigen::Vector3d& normal, double* residual = nullptr) {
+  switch (degree) {
+    case 2: return jetNormalFixed<2>(points, p, nb, count, guess, normal, residual);
+    case 3: return jetNormalFixed<3>(points, p, nb, count, guess, normal, residual);
+    case 4: return jetNormalFixed<4>(points, p, nb, count, guess, normal, residual);
+    default: return false;
+  }
 }
 
 }  // namespace detail
