@@ -3,6 +3,8 @@
 // Stages: kNN, normals, jets (computeCurvature's own timings), then the crest-line stages
 // (symmetrize, saliency, crest points, linking, filtering) of extractCrestLines' report.
 // Usage: bench_crest_lines [points=1000000] [surface=ellipsoid] [threads=0]
+// Environment (optional, to compare settings of the auto threshold's significance test):
+// SIGMIN (significance_min, 0 = off), SIGR (significance_radius), SIGSC (significance_scales).
 #include <crest/analytic_surface.h>
 #include <crest/crest_lines.h>
 #include <crest/curvature.h>
@@ -42,6 +44,9 @@ int main(int argc, char** argv) {
   const double curvature_total = since(t0);
 
   crest::CrestLineParams lp;
+  if (std::getenv("SIGMIN")) lp.significance_min = std::atof(std::getenv("SIGMIN"));
+  if (std::getenv("SIGR")) lp.significance_radius = std::atof(std::getenv("SIGR"));
+  if (std::getenv("SIGSC")) lp.significance_scales = std::atoi(std::getenv("SIGSC"));
   lp.threads = threads;
   t0 = Clock::now();
   const crest::CrestLines cl = crest::extractCrestLines(ss.points, cr.graph, cr.field, lp);
