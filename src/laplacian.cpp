@@ -65,6 +65,66 @@ double voronoiCellArea(const Eigen::Vector2d* q, int count, double half) {
   return 0.5 * std::abs(area2);
 }
 
+// The 1-ring of the origin in the planar Delaunay triangulation of {0} and q, read off its
+// Voronoi cell: the Delaunay neighbours are the q whose bisectors bound the cell, the cell
+// vertices are the circumcentres of the fan triangles (0, q_a, q_b) with a, b consecutive around
+// the cell. Clipping as in voronoiCellArea, with each polygon edge labelled by the bisector it
+// lies on (-1: the bounding square, i.e. the fan is open there). Outputs, per neighbour s,
+// weight[s] = (Voronoi edge length) / |q_s| = (cot alpha + cot beta) / 2, the cotan weight of the
+// edge in the local Delaunay triangulation (0 if not a Delaunay neighbour), and returns the area
+// of the fan triangles.
+double delaunayFan(const Eigen::Vector2d* q, int count, double half, double* weight) {
+  constexpr int kMax = 4 + 64;
+  if (count > kMax - 4) count = kMax - 4;
+  Eigen::Vector2d buf[2][kMax];
+  int lab[2][kMax];
+  Eigen::Vector2d* poly = buf[0];
+  Eigen::Vector2d* out = buf[1];
+  int* pl = lab[0];
+  int* ol = lab[1];
+  poly[0] = {-half, -half};
+  poly[1] = {half, -half};
+  poly[2] = {half, half};
+  poly[3] = {-half, half};
+  for (int k = 0; k < 4; ++k) pl[k] = -1;
+  int size = 4;
+  double reach2 = 2.0 * half * half;
+  for (int s = 0; s < count; ++s) {
+    weight[s] = 0.0;
+    const double c = 0.5 * q[s].squaredNorm();
+    if (!(c > 0.0) || 0.5 * c > reach2) continue;
+    int m = 0;
+    for (int k = 0; k < size; ++k) {
+      const Eigen::Vector2d& a = poly[k];
+      const Eigen::Vector2d& b = poly[k + 1 < size ? k + 1 : 0];
+      const double fa = a.dot(q[s]) - c, fb = b.dot(q[s]) - c;
+      if (fa <= 0.0) {
+        ol[m] = pl[k];
+        out[m++] = a;
+      }
+      if ((fa < 0.0) != (fb < 0.0)) {
+        ol[m] = fa < 0.0 ? s : pl[k];  // leaving: along the new bisector; entering: the old edge
+        out[m++] = a + (fa / (fa - fb)) * (b - a);
+      }
+    }
+    std::swap(poly, out);
+    std::swap(pl, ol);
+    size = m;
+    if (size < 3) return 0.0;
+    reach2 = 0.0;
+    for (int k = 0; k < size; ++k) reach2 = std::max(reach2, poly[k].squaredNorm());
+  }
+  double fan2 = 0.0;
+  for (int k = 0; k < size; ++k) {
+    const int sa = pl[k], sb = pl[k + 1 < size ? k + 1 : 0];
+    if (sa < 0) continue;
+    const double len = (poly[k + 1 < size ? k + 1 : 0] - poly[k]).norm();
+    weight[sa] += len / q[sa].norm();
+    if (sb >= 0 && sb != sa) fan2 += std::abs(q[sa].x() * q[sb].y() - q[sa].y() * q[sb].x());
+  }
+  return 0.5 * fan2;
+}
+
 // Fraction of the 2D second moment of exp(-r^2 / 4t) beyond r = support sqrt(t).
 double truncatedMomentLoss(double support) {
   const double a = 0.25 * support * support;
@@ -153,6 +213,7 @@ Eigen::VectorXd kernelTimes(const NeighborGraph& graph, const Eigen::VectorXd& a
 
 bool laplacianNeedsWidening(const NeighborGraph& graph, const LaplacianParams& params) {
   params.validate();
+  if (params.weights == LaplacianParams::Weights::DelaunayFan) return false;  // a 1-ring needs no kernel support
   // Cheap test on a uniform-density estimate: the graph reaches far enough when its mean
   // neighbourhood radius covers support * sqrt(t) at the mean spacing.
   const double h = graph.meanSpacing();
@@ -294,12 +355,85 @@ void checkSizes(const char* who, const Eigen::Matrix3Xf& points, const NeighborG
 
 }  // namespace
 
+namespace {
+
+// Sharp and Crane 2020 style: cotan weights of each point's fan in the local Delaunay
+// triangulation of its tangent-plane neighbours, symmetrised by averaging the two fans' views of
+// an edge, mass = 1/3 of the fan area (the barycentric area of a mesh vertex).
+PointLaplacian buildFanLaplacian(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                 const Eigen::Matrix3Xf& normals, const LaplacianParams& params, int threads) {
+  const int n = graph.size();
+  PointLaplacian L;
+  L.area = Eigen::VectorXd::Zero(n);
+  L.t = Eigen::VectorXd::Zero(n);
+  L.mass = Eigen::VectorXd::Ones(n);
+  // Per point its fan weights to all its graph neighbours (up to 64). Fewer candidates miss
+  // Delaunay neighbours: on random planar samples the mean fan area / 3 is 0.86 / 0.95 / 0.99 /
+  // 1.005 of the true cell at 12 / 16 / 20 / 24 nearest neighbours.
+  int kk = 0;
+  for (int i = 0; i < n; ++i) kk = std::max(kk, std::min(graph.degree(i), 64));
+  kk = std::max(kk, 1);
+  std::vector<double> w(static_cast<std::size_t>(n) * kk, 0.0);
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<Eigen::Vector2d> q;
+#pragma omp for schedule(dynamic, 512)
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = graph.visit(pos);
+      const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+      const int deg = std::min(graph.degree(i), kk);
+      if (!nrm.allFinite() || deg < 3) continue;
+      Eigen::Vector3d e1, e2;
+      e1 = (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(nrm).normalized();
+      e2 = nrm.cross(e1);
+      const Eigen::Vector3d p = points.col(i).cast<double>();
+      q.clear();
+      const int* nb = graph.begin(i);
+      for (int a = 0; a < deg; ++a) {
+        const Eigen::Vector3d d = points.col(nb[a]).cast<double>() - p;
+        q.emplace_back(d.dot(e1), d.dot(e2));
+      }
+      const double half = std::sqrt(static_cast<double>(graph.sqDistBegin(i)[deg - 1]));
+      const double fan = delaunayFan(q.data(), deg, half, w.data() + static_cast<std::size_t>(i) * kk);
+      L.area[i] = fan / 3.0;
+    }
+  }
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(static_cast<std::size_t>(n) * 14);
+  for (int i = 0; i < n; ++i) {
+    if (!(L.area[i] > 0.0)) continue;
+    const int deg = std::min(graph.degree(i), kk);
+    const int* nb = graph.begin(i);
+    for (int a = 0; a < deg; ++a) {
+      const double x = 0.5 * w[static_cast<std::size_t>(i) * kk + a];
+      const int j = nb[a];
+      if (!(x > 0.0) || !(L.area[j] > 0.0)) continue;
+      trip.emplace_back(i, j, x);
+      trip.emplace_back(j, i, x);
+      trip.emplace_back(i, i, -x);
+      trip.emplace_back(j, j, -x);
+    }
+  }
+  Eigen::SparseMatrix<double> s(n, n);
+  s.setFromTriplets(trip.begin(), trip.end());
+  L.stiffness = s;
+  for (int i = 0; i < n; ++i)
+    if (L.area[i] > 0.0) L.mass[i] = L.area[i];
+  L.pointwise = L.mass.cwiseInverse().asDiagonal() * L.stiffness;
+  // A point whose cell stays open inside its neighbourhood has no closed fan: "undersupported".
+  for (int i = 0; i < n; ++i) L.undersupported += !(L.area[i] > 0.0) && graph.degree(i) > 0;
+  return L;
+}
+
+}  // namespace
+
 PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                    const Eigen::Matrix3Xf& normals, const LaplacianParams& params) {
   params.validate();
   checkSizes("buildPointLaplacian", points, graph, normals);
   const int n = graph.size();
   const int threads = resolveThreads(params.threads);
+  if (params.weights == LaplacianParams::Weights::DelaunayFan) return buildFanLaplacian(points, graph, normals, params, threads);
 
   PointLaplacian L;
   L.area = pointAreas(points, graph, normals, params.area_neighbors, threads);
@@ -373,6 +507,12 @@ Eigen::MatrixXd applyPointLaplacian(const Eigen::Matrix3Xf& points, const Neighb
   const int n = graph.size();
   if (f.cols() != n) throw std::invalid_argument("applyPointLaplacian: f must have one column per point");
   const int threads = resolveThreads(params.threads);
+  if (params.weights == LaplacianParams::Weights::DelaunayFan) {
+    // The symmetrised fan weights need both fans of an edge: assemble (cheap: ~6 entries a row).
+    const PointLaplacian L = buildFanLaplacian(points, graph, normals, params, threads);
+    if (area_out) *area_out = L.area;
+    return (L.pointwise * f.transpose()).transpose();
+  }
   const Eigen::VectorXd area = pointAreas(points, graph, normals, params.area_neighbors, threads);
   const Eigen::VectorXd t = kernelTimes(graph, area, params);
   // The rows of the symmetric closure: each point's own neighbours plus the points that have it

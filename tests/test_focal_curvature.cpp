@@ -158,6 +158,32 @@ TEST(FocalCurvature, MatrixFreeEqualsAssembled) {
   EXPECT_LT(de, 1e-2);
 }
 
+// Heat kernel (default) against the Sharp-Crane style Delaunay-fan Laplacian
+// (LaplacianParams::Weights::DelaunayFan) as the focal estimator's operator, on the 20k ellipsoid
+// clean and with 0.2-spacing noise (the noise switch presmooths either way), 20-NN graph. The
+// fans' pointwise operator is not consistent on irregular samples (tests/test_laplacian.cpp), so
+// the heat kernel must win on k; the table is printed for the README.
+TEST(FocalCurvature, HeatKernelBeatsDelaunayFan) {
+  const auto ell = crest::makeEllipsoid();
+  std::printf("  operator      noise | k rel L2 | k_max L2 / max  | k_min L2 / max  | |e_max| L2 | |e_min| L2 | invalid | s\n");
+  for (double noise : {0.0, 0.2}) {
+    const Cloud c = makeCloud(*ell, 20000, noise);
+    double k[2];
+    for (int m = 0; m < 2; ++m) {
+      crest::FocalParams p;
+      if (m == 1) p.laplacian.weights = crest::LaplacianParams::Weights::DelaunayFan;
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto e = run(c, p);
+      const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      k[m] = e.k_l2;
+      std::printf("  %-13s %.1f   | %8.4f | %6.4f / %6.3f | %6.4f / %6.3f | %10.4f | %10.4f | %7d | %.2f\n",
+                  m ? "delaunay-fan" : "heat-kernel", noise, e.k_l2, e.k_max_l2, e.k_max_inf, e.k_min_l2, e.k_min_inf,
+                  e.e_max_l2, e.e_min_l2, e.invalid, sec);
+    }
+    EXPECT_LT(k[0], k[1]) << "noise " << noise;
+  }
+}
+
 TEST(FocalCurvature, IndependentOfThreads) {
   const auto ell = crest::makeEllipsoid();
   const Cloud c = makeCloud(*ell, 3000);

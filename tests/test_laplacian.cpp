@@ -63,7 +63,8 @@ Ellipsoid randomEllipsoid(int n, unsigned seed, double a = 1.5, double b = 1.0, 
 // Relative RMS error of H = -(Delta x) . n / 2 with the exact normal.
 double ellipsoidMeanCurvatureError(int n, const crest::LaplacianParams& params, unsigned seed = 13) {
   const Ellipsoid e = randomEllipsoid(n, seed);
-  const crest::NeighborGraph g0 = crest::buildNeighborGraph(e.points, crest::NeighborhoodParams::knn(16), 1);
+  const bool fan = params.weights == crest::LaplacianParams::Weights::DelaunayFan;
+  const crest::NeighborGraph g0 = crest::buildNeighborGraph(e.points, crest::NeighborhoodParams::knn(fan ? 24 : 16), 1);
   const crest::NeighborGraph g = crest::laplacianGraph(e.points, g0, params);
   const crest::PointLaplacian L = crest::buildPointLaplacian(e.points, g, e.normals, params);
   const Eigen::MatrixXd lx = L.apply(e.points.cast<double>().transpose());
@@ -86,7 +87,8 @@ struct DeltaXError {
 
 DeltaXError deltaXError(int n, const crest::LaplacianParams& params, unsigned seed = 7) {
   const Eigen::Matrix3Xf p = randomSphere(n, seed);
-  const crest::NeighborGraph g0 = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(16), 1);
+  const bool fan = params.weights == crest::LaplacianParams::Weights::DelaunayFan;
+  const crest::NeighborGraph g0 = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(fan ? 24 : 16), 1);
   DeltaXError e;
   const crest::NeighborGraph g = crest::laplacianGraph(p, g0, params, &e.widened);
   const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, params);
@@ -286,4 +288,92 @@ TEST(Laplacian, SpectrumOfSphereMatchesSphericalHarmonics) {
   // M-orthonormal eigenvectors.
   const Eigen::MatrixXd gram = sp.eigenvectors.transpose() * L.mass.asDiagonal() * sp.eigenvectors;
   EXPECT_LT((gram - Eigen::MatrixXd::Identity(16, 16)).cwiseAbs().maxCoeff(), 1e-6);
+}
+
+// The Sharp-Crane style alternative (LaplacianParams::Weights::DelaunayFan: cotan weights of the
+// local tangent-plane Delaunay fans, symmetrised, mass = fan area / 3) through the same tests.
+crest::LaplacianParams fanParams() {
+  auto p = serialParams();
+  p.weights = crest::LaplacianParams::Weights::DelaunayFan;
+  return p;
+}
+
+TEST(LaplacianFan, SymmetricPositiveRowsSumToZero) {
+  const Eigen::Matrix3Xf p = randomSphere(3000, 5);
+  const crest::NeighborGraph g = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(24), 1);
+  const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, fanParams());
+  const Eigen::VectorXd ones = Eigen::VectorXd::Ones(p.cols());
+  EXPECT_LT((L.stiffness * ones).cwiseAbs().maxCoeff(), 1e-12 * L.stiffness.diagonal().cwiseAbs().maxCoeff());
+  const Eigen::SparseMatrix<double, Eigen::RowMajor> st = L.stiffness.transpose();
+  EXPECT_LT((L.stiffness - st).norm(), 1e-14 * L.stiffness.norm());
+  for (int i = 0; i < L.stiffness.outerSize(); ++i)
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(L.stiffness, i); it; ++it)
+      if (it.col() != i) {
+        ASSERT_GT(it.value(), 0.0);
+      }
+  // Fans tile the sphere about three times over in area (each triangle is in up to three fans)
+  // and the mass is a third of it: sum ~ 4 pi.
+  EXPECT_NEAR(L.mass.sum(), 4.0 * M_PI, 0.03 * 4.0 * M_PI);
+  EXPECT_EQ(L.undersupported, 0);
+  // Average degree of a planar Delaunay vertex is 6; symmetrised rows hold a few more.
+  EXPECT_LT(double(L.stiffness.nonZeros()) / p.cols(), 10.0);
+  EXPECT_GT(double(L.stiffness.nonZeros()) / p.cols(), 6.5);
+}
+
+// Delta x = -2 x: cotan weights of random (irregular) fans are not pointwise consistent (the
+// known non-convergence of the cotan Laplacian on irregular meshes, made worse here by fans of
+// neighbouring points that disagree), so the pointwise error does not shrink with density.
+// Measured (24-NN graph): rms |Lx+2x|/2 0.54 / 1.04 / 3.49, ellipsoid rel RMS of H 0.56 / 0.53 /
+// 0.53 at 5k / 20k / 80k, against 5e-6..8e-5 and 0.012 / 0.0045 / 0.0021 for the heat kernel
+// (Laplacian.DeltaOfCoordinatesOnSphere, Laplacian.MeanCurvatureOnEllipsoidConverges). Asserted:
+// measured + ~15 %, and that it stays far above the heat kernel's tolerance, i.e. the heat kernel
+// is the right pointwise operator for the focal estimator.
+TEST(LaplacianFan, DeltaOfCoordinatesOnSphere) {
+  const auto params = fanParams();
+  const int sizes[] = {5000, 20000, 80000};
+  const double rms_bound[] = {0.63, 1.2, 4.0};
+  std::printf("  Delaunay fan: N  rms|Lx+2x|/2  max|Lx+2x|/2  rms(H-1)   | ellipsoid rel RMS H\n");
+  for (int s = 0; s < 3; ++s) {
+    const int n = sizes[s];
+    const DeltaXError e = deltaXError(n, params);
+    // The ellipsoid at 5k / 20k only (test time): the 80k value was 0.53 as well.
+    const double eh = n <= 20000 ? ellipsoidMeanCurvatureError(n, params) : NAN;
+    std::printf("  %-7d %-13.3e %-13.3e %-10.3e | %.4f\n", n, e.rms_vector, e.max_vector, e.rms_normal, eh);
+    EXPECT_FALSE(e.widened);
+    EXPECT_LT(e.rms_vector, rms_bound[s]) << n;
+    if (n <= 20000) {
+      EXPECT_LT(eh, 0.65) << n;
+      EXPECT_GT(eh, 0.1) << n;
+    }
+  }
+  std::printf("  NOTE: bar (Delta x = -2 x within a tolerance that shrinks with density) not met by the "
+              "Delaunay-fan operator; met by the heat kernel (the default)\n");
+}
+
+// The spectrum is where the fans shine: their weak form is the cotan Laplacian of a locally
+// Delaunay surface mesh. Measured at 5k points: worst relative error 1.1 % (heat kernel: 4.6 %,
+// biased low); tolerance 2 %.
+TEST(LaplacianFan, SpectrumOfSphereMatchesSphericalHarmonics) {
+  const int n = 5000;
+  const Eigen::Matrix3Xf p = randomSphere(n, 11);
+  const crest::NeighborGraph g = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(24), 1);
+  const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, fanParams());
+  const crest::LaplacianSpectrum sp = crest::smallestEigenpairs(L, 16);
+  ASSERT_TRUE(sp.converged);
+  EXPECT_NEAR(sp.eigenvalues[0], 0.0, 1e-6);
+  int idx = 1;
+  double worst = 0;
+  std::printf("  Delaunay fan  l  l(l+1)  computed\n");
+  for (int l = 1; l <= 3; ++l) {
+    const double exact = l * (l + 1.0);
+    std::printf("  %d  %-6.0f", l, exact);
+    for (int m = 0; m < 2 * l + 1; ++m, ++idx) {
+      std::printf(" %.4f", sp.eigenvalues[idx]);
+      worst = std::max(worst, std::abs(sp.eigenvalues[idx] / exact - 1.0));
+      EXPECT_NEAR(sp.eigenvalues[idx], exact, 0.02 * exact) << "l=" << l << " m=" << m;
+    }
+    std::printf("\n");
+  }
+  std::printf("  worst relative eigenvalue error %.4f\n", worst);
+  for (int last : {0, 3, 8}) EXPECT_GT(sp.eigenvalues[last + 1] - sp.eigenvalues[last], 1.5) << last;
 }

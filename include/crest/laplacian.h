@@ -27,6 +27,18 @@
 namespace crest {
 
 struct LaplacianParams {
+  /// Which weights.
+  enum class Weights {
+    HeatKernel,   ///< the heat-kernel operator above (default: measured better, see below)
+    /// Cotan weights of each point's fan in the Delaunay triangulation of its tangent-plane
+    /// neighbours (all its graph neighbours, up to 64: give it >= 20), symmetrised by averaging both fans of an edge,
+    /// mass = 1/3 of the fan area: the local-triangulation point-cloud Laplacian of Sharp and
+    /// Crane (2020) without their tufted-cover intrinsic Delaunay flips. Positive weights,
+    /// symmetric; kernel_width, support, normalization and correction_order do not apply.
+    /// Compared with HeatKernel in tests/test_laplacian.cpp and tests/test_focal_curvature.cpp.
+    DelaunayFan,
+  };
+  Weights weights = Weights::HeatKernel;
   enum class Normalization {
     Absolute,        ///< Belkin's 1 / (4 pi t^2) with the analytic truncation correction
     SelfNormalized,  ///< divide by the measured kernel second moment (default: measured better)
