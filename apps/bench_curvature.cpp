@@ -30,8 +30,9 @@ namespace {
 double now() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 
 struct Times {
-  double read = 0, knn = 0, normals = 0, jets = 0;
-  double full() const { return read + knn + normals + jets; }
+  double read = 0, graph = 0, normals = 0, jets = 0;
+  double knn = 0;  // the bare kNN pass (k nearest, nothing else): the yardstick of the ratios
+  double full() const { return read + graph + normals + jets; }
 };
 
 template <typename V>
@@ -66,6 +67,11 @@ int main(int argc, char** argv) {
     double t0 = now();
     const crest::SurfaceData d = crest::readSurface(file);
     t[threads].read = now() - t0;
+    // The yardstick: one bare kNN pass at k. The pipeline's own graph stage may search wider
+    // (the jets want more neighbours than k), so it is not the yardstick.
+    t0 = now();
+    const crest::NeighborGraph bare = crest::buildNeighborGraph(d.points, crest::NeighborhoodParams::knn(k), threads);
+    t[threads].knn = now() - t0;
     crest::CurvatureParams cp;
     cp.neighborhood = crest::NeighborhoodParams::knn(k);
     cp.threads = threads;
@@ -73,14 +79,15 @@ int main(int argc, char** argv) {
     in.points = &d.points;
     crest::CurvatureResult r = crest::computeCurvature(in, cp);
     for (const auto& st : r.stage_seconds) {
-      if (st.first == "neighbors") t[threads].knn = st.second;
+      if (st.first == "neighbors") t[threads].graph = st.second;
       if (st.first == "normals") t[threads].normals = st.second;
       if (st.first == "curvature") t[threads].jets = st.second;
     }
     fields[threads] = std::move(r.field);
-    std::printf("crest, %d thread%s: read %.2f s, kNN %.2f s, normals %.2f s, jets %.2f s, total %.2f s (%d valid)\n",
-                threads, threads > 1 ? "s" : "", t[threads].read, t[threads].knn, t[threads].normals, t[threads].jets,
-                t[threads].full(), fields[threads].countValid());
+    std::printf("crest, %d thread%s: bare kNN %.2f s | read %.2f s, graph %.2f s, normals %.2f s, jets %.2f s, "
+                "total %.2f s (%d valid)\n",
+                threads, threads > 1 ? "s" : "", t[threads].knn, t[threads].read, t[threads].graph, t[threads].normals,
+                t[threads].jets, t[threads].full(), fields[threads].countValid());
     std::fflush(stdout);
   }
   const crest::CurvatureField& a = fields[1];
@@ -118,12 +125,13 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
   }
 
-  std::printf("\n%-8s %12s %12s %12s %12s %12s %12s\n", "threads", "kNN pts/s", "jets pts/s", "full pts/s",
-              "jets/kNN", "full/kNN", "PCL/kNN");
+  std::printf("\n%-8s %12s %12s %12s %12s %12s %12s %12s %12s\n", "threads", "kNN pts/s", "jets pts/s",
+              "full pts/s", "graph/kNN", "normals/kNN", "jets/kNN", "full/kNN", "PCL/kNN");
   for (int threads : {1, 2}) {
     const Times& x = t[threads];
-    std::printf("%-8d %12.0f %12.0f %12.0f %12.2f %12.2f %12.2f\n", threads, n / x.knn, n / x.jets, n / x.full(),
-                x.jets / x.knn, x.full() / x.knn, pcl_t[threads] / x.knn);
+    std::printf("%-8d %12.0f %12.0f %12.0f %12.2f %12.2f %12.2f %12.2f %12.2f\n", threads, n / x.knn, n / x.jets,
+                n / x.full(), x.graph / x.knn, x.normals / x.knn, x.jets / x.knn, x.full() / x.knn,
+                pcl_t[threads] / x.knn);
   }
   std::printf("full / PCL pair: %.2f (1 thread), %.2f (2 threads); speed-up 1 -> 2 threads: full %.2f, jets %.2f\n",
               t[1].full() / pcl_t[1], t[2].full() / pcl_t[2], t[1].full() / t[2].full(), t[1].jets / t[2].jets);

@@ -48,10 +48,17 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
   CurvatureResult res;
   auto t0 = std::chrono::steady_clock::now();
   if (params.progress) params.progress("neighbors", 0.0);
+  NeighborGraph jet_graph;  // wider kNN graph for the first jets (empty if not built)
   const bool organized = in.height > 1 && std::int64_t(in.width) * in.height == n;
   if (organized) {
     const int k = params.neighborhood.mode == NeighborhoodParams::Mode::Knn ? params.neighborhood.k : params.neighborhood.max_k;
     res.graph = buildOrganizedNeighborGraph(pts, in.width, in.height, OrganizedNeighborParams{}, k);
+  } else if (params.method == CurvatureMethod::Jet && params.neighborhood.mode == NeighborhoodParams::Mode::Knn &&
+             params.jet.jet_neighbors > params.neighborhood.k) {
+    // The first jets want jet_neighbors nearest: one kNN search that wide, cut to k for the
+    // graph, costs less than finding the extra ones through the rings of the k graph.
+    jet_graph = buildNeighborGraph(pts, NeighborhoodParams::knn(params.jet.jet_neighbors), params.threads);
+    res.graph = jet_graph.prefix(params.neighborhood.k);
   } else {
     res.graph = buildNeighborGraph(pts, params.neighborhood, params.threads);
   }
@@ -89,7 +96,8 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
   t0 = std::chrono::steady_clock::now();
   switch (params.method) {
     case CurvatureMethod::Jet:
-      res.field = estimateJetCurvature(pts, res.graph, res.normals.normals, params.jet, params.threads, params.progress);
+      res.field = estimateJetCurvature(pts, res.graph, res.normals.normals, params.jet, params.threads, params.progress,
+                                       jet_graph.size() == n ? &jet_graph : nullptr);
       break;
     case CurvatureMethod::Tensor:
       res.field =

@@ -184,19 +184,23 @@ struct PointFitter {
   const Eigen::Matrix3Xf& pts;
   const Eigen::Matrix3Xf& normals;
   const NeighborGraph& graph;
+  const NeighborGraph* near;  // optional kNN graph with >= K neighbours: rows used as they are
   JetWorkspace ws;
   RingGatherer gather;
   std::vector<float> xyz, nrm;
   Eigen::Vector3d p, n0;
   int samples = 0;
-  PointFitter(const Eigen::Matrix3Xf& pp, const Eigen::Matrix3Xf& n, const NeighborGraph& g)
-      : pts(pp), normals(n), graph(g), gather(static_cast<int>(pp.cols())) {}
+  PointFitter(const Eigen::Matrix3Xf& pp, const Eigen::Matrix3Xf& n, const NeighborGraph& g, const NeighborGraph* nr)
+      : pts(pp), normals(n), graph(g), near(nr), gather(static_cast<int>(pp.cols())) {}
 
   // Loads p and its K nearest (graph neighbours if K <= 0) into the workspace, nearest first.
   // Returns Ok or why the point cannot be fitted.
   EstimateQuality load(int i, int K, const JetParams& prm) {
     if (!pts.col(i).allFinite()) return EstimateQuality::NonFinitePoint;
-    const std::vector<int>& nb = gather.gather(pts, graph, i, K > 0 ? K : graph.degree(i));
+    const int want = K > 0 ? K : graph.degree(i);
+    // The K nearest straight from a graph that has them (no ring search), else through the rings.
+    const std::vector<int>& nb =
+        near && want <= near->degree(i) ? gather.gather(pts, *near, i, want) : gather.gather(pts, graph, i, want);
     const int deg = static_cast<int>(nb.size());
     xyz.resize(3 * deg);
     nrm.resize(3 * deg);
@@ -245,7 +249,8 @@ void storeFit(CurvatureField& field, int i, const JetCore& jc) {
 // neighbour row and coordinate a cache miss. Each point's result depends on that point only,
 // so the order changes no bits.
 template <typename Body>
-void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, const NeighborGraph& graph, int threads,
+void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, const NeighborGraph& graph,
+                  const NeighborGraph* near, int threads,
                   const std::vector<int>& order, const ProgressCallback& progress, double f0, double f1,
                   Body&& body) {
   const int n = static_cast<int>(pts.cols());
@@ -267,7 +272,7 @@ void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, 
 #pragma omp parallel num_threads(nt)
   {
     std::unique_ptr<PointFitter>& slot = fitters[omp_get_thread_num()];
-    if (!slot) slot = std::make_unique<PointFitter>(pts, normals, graph);
+    if (!slot) slot = std::make_unique<PointFitter>(pts, normals, graph, near);
     PointFitter& fitter = *slot;
 #pragma omp for schedule(dynamic, 1) nowait
     for (int c = 0; c < nchunks; ++c) {
@@ -287,10 +292,12 @@ void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, 
 
 CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                     const Eigen::Matrix3Xf& normal_guess, const JetParams& params, int threads,
-                                    const ProgressCallback& progress) {
+                                    const ProgressCallback& progress, const NeighborGraph* jet_graph) {
   params.validate();
   const int n = static_cast<int>(points.cols());
   if (graph.size() != n) throw std::invalid_argument("estimateJetCurvature: graph size does not match the points");
+  if (jet_graph && jet_graph->size() != n)
+    throw std::invalid_argument("estimateJetCurvature: jet_graph size does not match the points");
   if (normal_guess.cols() != n)
     throw std::invalid_argument("estimateJetCurvature: normal_guess size does not match the points");
   CurvatureField field;
@@ -301,7 +308,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   std::vector<float> eta(n, std::numeric_limits<float>::quiet_NaN());
   const std::vector<int> order = mortonOrder(points);
   const double f1 = params.adaptive_scale ? 0.5 : 1.0;
-  forEachPoint(points, normal_guess, graph, threads, order, progress, 0.0, f1, [&](PointFitter& f, int i) {
+  forEachPoint(points, normal_guess, graph, jet_graph, threads, order, progress, 0.0, f1, [&](PointFitter& f, int i) {
     const EstimateQuality q = f.load(i, params.jet_neighbors, params);
     if (q != EstimateQuality::Ok) {
       field.invalidate(i, q);
@@ -320,7 +327,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // curvature noise of a fit of radius r falls like sigma * spacing / r^3) with a lower degree
   // (less variance for the same radius); e, which is a derivative more, gets the largest one.
   CurvatureField out = field;
-  forEachPoint(points, normal_guess, graph, threads, order, progress, f1, 1.0, [&](PointFitter& f, int i) {
+  forEachPoint(points, normal_guess, graph, nullptr, threads, order, progress, f1, 1.0, [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
     // Local noise level: median over the point and its graph neighbours (an outlier's own
     // residual should not decide for its neighbourhood, nor one lucky fit).

@@ -311,6 +311,21 @@ NeighborGraph NeighborGraph::missingReverse() const {
   return g;
 }
 
+NeighborGraph NeighborGraph::prefix(int k) const {
+  const int n = size();
+  NeighborGraph g;
+  g.offsets.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + std::min(degree(i), std::max(k, 0));
+  g.indices.resize(g.offsets.back());
+  g.sq_dists.resize(g.offsets.back());
+  for (int i = 0; i < n; ++i) {
+    const std::int64_t len = g.offsets[i + 1] - g.offsets[i];
+    std::copy_n(indices.begin() + offsets[i], len, g.indices.begin() + g.offsets[i]);
+    std::copy_n(sq_dists.begin() + offsets[i], len, g.sq_dists.begin() + g.offsets[i]);
+  }
+  return g;
+}
+
 double NeighborGraph::meanSpacing() const {
   double sum = 0.0;
   std::int64_t cnt = 0;

@@ -117,6 +117,23 @@ TEST(NeighborGraph, KnnWithNaNPointsAndExactDuplicates) {
   }
 }
 
+TEST(NeighborGraph, PrefixOfAWiderKnnGraphIsTheKnnGraph) {
+  // computeCurvature searches jet_neighbors (26) nearest once and cuts its k graph from that.
+  Eigen::Matrix3Xf p = randomCloud(1200, 21);
+  p.col(3).setConstant(kNaN);
+  const NeighborGraph wide = buildNeighborGraph(p, NeighborhoodParams::knn(26));
+  for (int k : {1, 20, 26, 40}) {
+    const NeighborGraph g = wide.prefix(k);
+    expectKnnMatchesBruteForce(p, std::min(k, 26), g);
+    for (int i = 0; i < p.cols(); ++i) {
+      ASSERT_EQ(g.degree(i), std::min(k, wide.degree(i)));
+      for (int t = 0; t < g.degree(i); ++t) ASSERT_EQ(g.begin(i)[t], wide.begin(i)[t]);
+    }
+  }
+  EXPECT_EQ(wide.prefix(0).numEdges(), 0);
+  EXPECT_EQ(wide.prefix(20).degree(3), 0);  // the NaN point
+}
+
 TEST(NeighborGraph, FewerPointsThanKAndDegenerateClouds) {
   const Eigen::Matrix3Xf p = randomCloud(7, 4);
   const NeighborGraph g = buildNeighborGraph(p, NeighborhoodParams::knn(20));

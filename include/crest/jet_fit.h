@@ -124,8 +124,13 @@ JetFit fitJet(const Eigen::Vector3f& p, const Eigen::Ref<const Eigen::Matrix3Xf>
 /// through its rings up to params.max_neighbors points); `normal_guess` (3 x N, NaN allowed)
 /// orients and seeds each fit. Parallel over points; the result does not depend on `threads`
 /// (<= 0: OpenMP default). Column i of the result belongs to point i.
+/// `jet_graph` (optional, same points): a kNN graph with at least params.jet_neighbors
+/// neighbours per point; the first jets then take its rows as they are instead of searching the
+/// rings of `graph` (exact kNN either way, up to ring-search misses; computeCurvature builds one
+/// kNN graph this wide and cuts `graph` from it, which is cheaper than the ring search).
 CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                     const Eigen::Matrix3Xf& normal_guess, const JetParams& params = {},
-                                    int threads = 0, const ProgressCallback& progress = {});
+                                    int threads = 0, const ProgressCallback& progress = {},
+                                    const NeighborGraph* jet_graph = nullptr);
 
 }  // namespace crest

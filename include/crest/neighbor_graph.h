@@ -65,6 +65,9 @@ struct NeighborGraph {
   /// itself this is the neighbourhood of symmetrized(), without sorting or copying the graph
   /// (on a 20-NN graph about a quarter of its size).
   NeighborGraph missingReverse() const;
+  /// The first (nearest) min(k, degree) neighbours of every point. A kNN graph built with k' > k
+  /// and cut to k holds the k nearest, ties in (distance, index) order, like a k graph.
+  NeighborGraph prefix(int k) const;
   /// Mean over points with neighbours of the distance to the nearest neighbour.
   double meanSpacing() const;
   /// Per point: distance to the farthest neighbour in the graph (0 if none).

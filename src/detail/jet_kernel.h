@@ -146,7 +146,7 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   const double cst = robustConstant(prm.robust, prm.robust_constant);
   ws.w0 = ws.w.head(n);  // mask of admissible samples
   const Eigen::VectorXd& w0 = ws.w0;
-  Mat A;
+  Mat A = Mat::Zero();  // only the lower triangle is filled (and read); the rest stays 0
   MomVec mom;
   Vec b, c, c_old = Vec::Zero();
   Eigen::LDLT<Mat> ldlt;
