@@ -150,6 +150,45 @@ TEST(JetFit, FailuresAreFlaggedNotZero) {
   EXPECT_TRUE(std::isnan(f.k_max));
 }
 
+TEST(JetKernel, PivotedLdltMatchesEigenLdlt) {
+  // The IRLS kernel's fixed-size LDL^T must pick Eigen::LDLT's pivots and give its D (the
+  // condition estimate) and solutions: a well-posed SPD matrix, an ill-conditioned one (the
+  // monomial Gram matrix of clustered samples) and a singular PSD one.
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> g(0.0, 1.0);
+  using Mat = Eigen::Matrix<double, 15, 15>;
+  using Vec = Eigen::Matrix<double, 15, 1>;
+  Eigen::Matrix<double, 15, 40> B;
+  for (int i = 0; i < B.size(); ++i) B(i) = g(rng);
+  Eigen::Matrix<double, 15, 40> V;  // monomials x^a y^b, |x|, |y| <= 0.1
+  for (int c = 0; c < 40; ++c) {
+    const double x = 0.1 * std::tanh(g(rng)), y = 0.1 * std::tanh(g(rng));
+    int r = 0;
+    for (int t = 0; t <= 4; ++t)
+      for (int b = 0; b <= t; ++b) V(r++, c) = std::pow(x, t - b) * std::pow(y, b);
+  }
+  Eigen::Matrix<double, 15, 10> R;
+  for (int i = 0; i < R.size(); ++i) R(i) = g(rng);
+  const Mat cases[] = {B * B.transpose(), V * V.transpose(), R * R.transpose()};
+  for (int c = 0; c < 3; ++c) {
+    const Mat& A = cases[c];
+    Vec rhs;
+    for (int i = 0; i < 15; ++i) rhs[i] = g(rng);
+    const Eigen::LDLT<Mat> ref(A);
+    crest::detail::PivotedLdlt<15> ours;
+    EXPECT_EQ(ours.compute(A), ref.info() == Eigen::Success) << c;
+    for (int k = 0; k < 15; ++k) EXPECT_EQ(ours.t[k], ref.transpositionsP().indices()[k]) << c << " pivot " << k;
+    const Vec d = ours.vectorD(), dr = ref.vectorD();
+    for (int k = 0; k < 15; ++k) EXPECT_NEAR(d[k], dr[k], 1e-9 * dr.cwiseAbs().maxCoeff()) << c << " D " << k;
+    if (c < 2) {  // solutions of the regular systems agree to the conditioning
+      const Vec x = ours.solve(rhs), xr = ref.solve(rhs);
+      const double tol = c == 0 ? 1e-10 : 1e-4;
+      EXPECT_LE((x - xr).norm(), tol * xr.norm()) << c;
+      EXPECT_LE((A * x - rhs).norm(), (c == 0 ? 1e-10 : 1e-6) * rhs.norm()) << c;
+    }
+  }
+}
+
 TEST(JetFit, ParamsValidate) {
   crest::JetParams p;
   p.degree = 5;

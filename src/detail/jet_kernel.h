@@ -128,6 +128,97 @@ struct PolyFit {
   CoeffMat cov;          // (A^T W A)^-1: times scale^2, the covariance of c
 };
 
+/// LDL^T with symmetric diagonal pivoting of a fixed-size symmetric matrix (lower triangle read):
+/// Eigen::LDLT's algorithm (same pivots, the same pseudo-inverse of D in solve), written out for
+/// a compile-time size. Eigen runs its fixed-size LDLT through dynamic-size blocks and GEMV
+/// kernels, which for 15 x 15 cost several times the arithmetic.
+template <int M>
+struct PivotedLdlt {
+  using Mat = Eigen::Matrix<double, M, M>;
+  using Vec = Eigen::Matrix<double, M, 1>;
+  Mat L;       // strict lower part: L (unit diagonal implied); diagonal: D
+  int t[M];    // transposition k <-> t[k], applied for k = 0, 1, ...
+  bool ok = false;
+
+  /// Returns false where Eigen::LDLT reports NumericalIssue.
+  bool compute(const Mat& A) {
+    L = A;
+    ok = true;
+    bool found_zero_pivot = false;
+    double temp[M];
+    for (int k = 0; k < M; ++k) {
+      int piv = k;
+      double big = std::abs(L(k, k));
+      for (int j = k + 1; j < M; ++j)
+        if (std::abs(L(j, j)) > big) {
+          big = std::abs(L(j, j));
+          piv = j;
+        }
+      t[k] = piv;
+      if (piv != k) {  // symmetric swap of k and piv, lower triangle only
+        for (int j = 0; j < k; ++j) std::swap(L(k, j), L(piv, j));
+        for (int i = piv + 1; i < M; ++i) std::swap(L(i, k), L(i, piv));
+        std::swap(L(k, k), L(piv, piv));
+        for (int i = k + 1; i < piv; ++i) std::swap(L(i, k), L(piv, i));
+      }
+      if (k > 0) {
+        double s = 0.0;
+        for (int j = 0; j < k; ++j) {
+          temp[j] = L(j, j) * L(k, j);
+          s += L(k, j) * temp[j];
+        }
+        L(k, k) -= s;
+        for (int i = k + 1; i < M; ++i) {
+          double r = 0.0;
+          for (int j = 0; j < k; ++j) r += L(i, j) * temp[j];
+          L(i, k) -= r;
+        }
+      }
+      const double akk = L(k, k);
+      const bool valid = std::abs(akk) > 0.0;
+      if (k == 0 && !valid) {  // zero diagonal: nothing to factor
+        for (int j = 0; j < M; ++j) {
+          t[j] = j;
+          for (int i = j + 1; i < M; ++i) ok = ok && L(i, j) == 0.0;
+        }
+        return ok;
+      }
+      if (valid) {
+        const double inv = 1.0 / akk;
+        for (int i = k + 1; i < M; ++i) L(i, k) *= inv;
+      } else {
+        for (int i = k + 1; i < M; ++i) ok = ok && L(i, k) == 0.0;
+      }
+      if (found_zero_pivot && valid) ok = false;
+      else if (!valid) found_zero_pivot = true;
+    }
+    return ok;
+  }
+  Vec vectorD() const { return L.diagonal(); }
+  Vec solve(const Vec& b) const {
+    Vec x = b;
+    for (int k = 0; k < M; ++k) std::swap(x[k], x[t[k]]);
+    for (int i = 1; i < M; ++i) {
+      double s = 0.0;
+      for (int j = 0; j < i; ++j) s += L(i, j) * x[j];
+      x[i] -= s;
+    }
+    for (int i = 0; i < M; ++i) x[i] = std::abs(L(i, i)) > std::numeric_limits<double>::min() ? x[i] / L(i, i) : 0.0;
+    for (int i = M - 2; i >= 0; --i) {
+      double s = 0.0;
+      for (int j = i + 1; j < M; ++j) s += L(j, i) * x[j];
+      x[i] -= s;
+    }
+    for (int k = M - 1; k >= 0; --k) std::swap(x[k], x[t[k]]);
+    return x;
+  }
+  Mat inverse() const {
+    Mat inv;
+    for (int c = 0; c < M; ++c) inv.col(c) = solve(Vec::Unit(c));
+    return inv;
+  }
+};
+
 /// Weighted least squares + IRLS on the samples in ws.At / ws.z (n samples, M coefficients);
 /// ws.w holds the starting weights (0 = excluded for good).
 /// Fixed-size normal equations from moments: for 15 unknowns and a few dozen samples, the
@@ -149,7 +240,7 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   Mat A = Mat::Zero();  // only the lower triangle is filled (and read); the rest stays 0
   MomVec mom;
   Vec b, c, c_old = Vec::Zero();
-  Eigen::LDLT<Mat> ldlt;
+  PivotedLdlt<M> ldlt;
   const int iters = prm.robust == RobustLoss::None ? 1 : std::max(1, prm.max_iterations + 1);
   int admissible = 0;
   for (int i = 0; i < n; ++i) admissible += w0[i] > 0.0;
@@ -183,8 +274,7 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
     }
     for (int q = 0; q < M; ++q)
       for (int p = q; p < M; ++p) A(p, q) = mom[kMomentTable.idx[p][q]];
-    ldlt.compute(A);
-    if (ldlt.info() != Eigen::Success) return f;
+    if (!ldlt.compute(A)) return f;
     c = ldlt.solve(b);
     if (!c.allFinite()) return f;
     f.c = c;
@@ -236,7 +326,7 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   const Vec D = ldlt.vectorD();
   const double dmin = D.minCoeff(), dmax = D.maxCoeff();
   f.condition = dmin > 0.0 ? std::sqrt(dmax / dmin) : INFINITY;
-  if (want_cov) f.cov = ldlt.solve(Mat::Identity());
+  if (want_cov) f.cov = ldlt.inverse();
   f.ok = true;
   return f;
 }
