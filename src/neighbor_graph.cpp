@@ -285,6 +285,10 @@ NeighborGraph NeighborGraph::missingReverse() const {
       const int j = indices[o];
       const float* b = sq_dists.data() + offsets[j];
       const float* e = sq_dists.data() + offsets[j + 1];
+      if (b == e || sq_dists[o] > e[-1]) {  // beyond j's farthest neighbour: certainly missing
+        missing[o] = 1;
+        continue;
+      }
       const auto [lo, hi] = std::equal_range(b, e, sq_dists[o]);
       bool found = false;
       for (const float* q = lo; q != hi && !found; ++q) found = indices[offsets[j] + (q - b)] == i;

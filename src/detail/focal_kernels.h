@@ -97,13 +97,13 @@ bool jetNormalFixed(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, co
       int t = 0;
       for (int k = 0; k <= Degree; ++k)  // monomials x^(k-j) y^j by total degree: 1, x, y, x^2, ...
         for (int j = 0; j <= k; ++j) row[t++] = xp[k - j] * yp[j];
-      ata.template selfadjointView<Eigen::Lower>().rankUpdate(row);
+      ata.noalias() += row * row.transpose();  // fixed size: unrolled (rankUpdate was slower)
       atb.noalias() += z * row;
       zz += z * z;
     }
     // p itself is a sample too (z = 0 at the origin).
     ata(0, 0) += 1.0;
-    const Eigen::LDLT<Mat, Eigen::Lower> ldlt(ata);
+    const Eigen::LDLT<Mat> ldlt(ata);
     if (ldlt.info() != Eigen::Success) return false;
     const Vec c = ldlt.solve(atb);
     if (!c.allFinite()) return false;
