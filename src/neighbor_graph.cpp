@@ -327,6 +327,7 @@ NeighborGraph NeighborGraph::prefix(int k) const {
     std::copy_n(indices.begin() + offsets[i], len, g.indices.begin() + g.offsets[i]);
     std::copy_n(sq_dists.begin() + offsets[i], len, g.sq_dists.begin() + g.offsets[i]);
   }
+  g.visit_order = visit_order;  // same points: same cache-friendly order
   return g;
 }
 
