@@ -34,6 +34,8 @@ void CrestLineParams::validate() const {
   req(min_edge_cos >= 0.0f && min_edge_cos < 1.0f, "min_edge_cos", "in [0, 1)");
   req(umbilic_ratio >= 0.0f && umbilic_ratio < 1.0f, "umbilic_ratio", "in [0, 1)");
   req(e_from_k_rings >= 0 && e_from_k_rings <= 4, "e_from_k_rings", "in [0, 4]");
+  req(e_noise_tolerance >= 0.0f, "e_noise_tolerance", ">= 0");
+  req(e_noise_max_rings >= 0 && e_noise_max_rings <= 4, "e_noise_max_rings", "in [0, 4]");
   req(smooth_e_passes >= 0 && smooth_e_passes <= 100, "smooth_e_passes", "in [0, 100]");
   req(merge_fraction >= 0.0f && merge_fraction <= 2.0f, "merge_fraction", "in [0, 2]");
   req(suppress_radius >= 0.0f && suppress_radius <= 20.0f, "suppress_radius", "in [0, 20]");
@@ -380,6 +382,8 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"min_edge_cos", params.min_edge_cos},
                     {"umbilic_ratio", params.umbilic_ratio},
                     {"e_from_k_rings", params.e_from_k_rings},
+                    {"e_noise_tolerance", params.e_noise_tolerance},
+                    {"e_noise_max_rings", params.e_noise_max_rings},
                     {"smooth_e_passes", params.smooth_e_passes},
                     {"merge_fraction", params.merge_fraction},
                     {"suppress_radius", params.suppress_radius},

@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include <omp.h>
@@ -127,6 +128,175 @@ void smoothExtremalities(const NeighborGraph& graph, CurvatureField& f, int pass
   }
 }
 
+// Gain of the rounding-noise prediction in denoiseExtremalities. 1M ellipsoid near the origin:
+// e error std ~0.3 at rounding / h^3 ~ 5.8, i.e. ~0.05; the gate compares it with a quarter of
+// the measured scatter, and 0.05 left the rim in 17 pieces there, 0.1 and 0.2 in 2 (of 7.941);
+// with 0.1 the 20k accuracy figures near the origin are unchanged.
+constexpr double kRoundingGain = 0.1;
+
+// e where it is noisy: per point and per extremality, a least-squares plane e ~ a + b u + c v
+// over the graph neighbourhood in the tangent frame (u along the extremal direction t, the
+// neighbours' e sign-aligned with their t). The residual s is the local noise of e and b its
+// gradient across the crest, so s / |b| is how far noise moves a zero crossing. Where that
+// exceeds `tol` x spacing, e is replaced by the plane's value a over the smallest ring count
+// (1..max_rings) whose standard error s / (|b| sqrt(n)) is within the tolerance (or max_rings).
+// Only where the scatter is what float32 rounding of the coordinates predicts: the case this
+// is for is dense (or far off-origin) float input, whose coordinates rounded to the ulp act as
+// noise that a 26-sample quartic jet amplifies like 1 / r^3 into e (1M-point ellipsoid: median
+// e error 0.20 against 0.019 at 200k, crossings scattered up to 12 spacings across the rim).
+// Sampling noise is left to the jets' adaptive scale, and sharp edges (nonlinear e across a
+// spacing, large residual) keep their raw e: re-fitting everywhere cut the 20k sharp box edge
+// recall 0.90 -> 0.18 and lengthened the spurious lines kept on the noisy cyclides.
+// Jacobi (reads the input field only), so the result does not depend on the thread count.
+void denoiseExtremalities(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, const Eigen::VectorXf& spacing,
+                          CurvatureField& f, float tol, int max_rings, float dominance, float umbilic_ratio,
+                          int threads) {
+  const int n = f.size();
+  Eigen::VectorXf emax = f.e_max, emin = f.e_min;
+  auto usable = [&](int j) { return f.valid(j) && std::isfinite(f.e_max[j]) && std::isfinite(f.e_min[j]); };
+  std::vector<float> scatter1(2 * static_cast<std::size_t>(n), std::numeric_limits<float>::quiet_NaN());
+  std::vector<float> predicted1(n, std::numeric_limits<float>::quiet_NaN());
+  double typical = 0.0, typical_rounding = 0.0;  // medians over the candidates: scatter, prediction
+  bool rounding_limited = false;
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<int> stamp(n, -1), ring, next, all;
+    // Plane fits of e_max (k = 0) and e_min (k = 1) over `all` in the frame (t_max, t_min) of i:
+    // one normal matrix for both. value = a, across = the gradient along the own direction,
+    // s = residual standard deviation; false when the fit is degenerate.
+    struct Fit {
+      double a[2], across[2], s[2];
+      int n = 0;
+    };
+    auto fit = [&](int i, Fit& r) {
+      const Eigen::Vector3f u = f.t_max.col(i), v = f.t_min.col(i);
+      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d rhs[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
+      double yy[2] = {0.0, 0.0};
+      for (const int j : all) {
+        const Eigen::Vector3f d = points.col(j) - points.col(i);
+        const double y0 = u.dot(f.t_max.col(j)) < 0.0f ? -f.e_max[j] : f.e_max[j];
+        const double y1 = v.dot(f.t_min.col(j)) < 0.0f ? -f.e_min[j] : f.e_min[j];
+        const Eigen::Vector3d row(1.0, d.dot(u), d.dot(v));
+        A += row * row.transpose();
+        rhs[0] += row * y0;
+        rhs[1] += row * y1;
+        yy[0] += y0 * y0;
+        yy[1] += y1 * y1;
+      }
+      r.n = static_cast<int>(all.size());
+      if (r.n < 6) return false;
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+      if (ldlt.info() != Eigen::Success) return false;
+      for (int k = 0; k < 2; ++k) {
+        const Eigen::Vector3d c = ldlt.solve(rhs[k]);
+        if (!c.allFinite()) return false;
+        r.a[k] = c(0);
+        r.across[k] = std::abs(c(1 + k));
+        r.s[k] = std::sqrt(std::max(0.0, yy[k] - c.dot(rhs[k])) / (r.n - 3));  // SSR of the LS fit
+      }
+      return true;
+    };
+    // Candidates: ends that can hold a crest point of that type (the edge test's curvature
+    // conditions at p); elsewhere e crosses zero without making crest points.
+    auto skip = [&](int i, bool* done) {
+      const float kx = f.k_max[i], kn = f.k_min[i];
+      const bool umb = !(std::abs(kx - kn) >= umbilic_ratio * (std::abs(kx) + std::abs(kn)));
+      done[0] = umb || !(kx > dominance * std::abs(kn));
+      done[1] = umb || !(kn < -dominance * std::abs(kx));
+      return !usable(i) || !std::isfinite(spacing[i]) || (done[0] && done[1]);
+    };
+    // e noise that float32 rounding of the coordinates predicts: rounding std ulp / sqrt(12)
+    // (ulp ~ 2^-23 |x|), amplified like 1 / h^3 into a third derivative (the 26-sample quartic
+    // jet; other estimators amplify differently, the gate is only a regime test).
+    auto roundingNoise = [&](int i) {
+      const double h = spacing[i];
+      return kRoundingGain * (points.col(i).cwiseAbs().maxCoeff() * 0x1p-23 / std::sqrt(12.0)) / (h * h * h);
+    };
+    // Pass 1: the 1-ring scatter of every candidate, for the cloud's typical scatter (median).
+#pragma omp for schedule(dynamic, 512)
+    for (int i = 0; i < n; ++i) {
+      bool done[2];
+      if (skip(i, done)) continue;
+      all.assign(1, i);
+      for (const int* q = graph.begin(i); q != graph.end(i); ++q)
+        if (*q != i && usable(*q)) all.push_back(*q);
+      std::sort(all.begin() + 1, all.end());
+      Fit ft;
+      if (!fit(i, ft)) continue;
+      for (int k = 0; k < 2; ++k)
+        if (!done[k]) scatter1[2 * i + k] = static_cast<float>(ft.s[k]);
+      predicted1[i] = static_cast<float>(roundingNoise(i));
+    }
+#pragma omp single
+    {
+      std::vector<float> v;
+      for (const float x : scatter1)
+        if (std::isfinite(x)) v.push_back(x);
+      if (!v.empty()) {
+        std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+        typical = v[v.size() / 2];
+      }
+      v.clear();
+      for (const float x : predicted1)
+        if (std::isfinite(x)) v.push_back(x);
+      if (!v.empty()) {
+        std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+        typical_rounding = v[v.size() / 2];
+      }
+      // Cloud-wide regime: the typical scatter is about what rounding predicts (between 0.1 and
+      // 2 times it; the prediction is coarse: offset ellipsoid of the tests 0.52 against 3.2,
+      // rounding there hits x only; 1M ellipsoid 0.37 against 0.51). More scatter: sampling
+      // noise dominates (20k Monge clean: 0.026 against 0.008 predicted; re-fitting there cut
+      // R 0.971 -> 0.948). Much less: e is not a jet's (exact fields on grids: 0.0012 against 0.027).
+      rounding_limited = typical <= 2.0 * typical_rounding && typical >= 0.1 * typical_rounding;
+    }  // implicit barrier
+#pragma omp for schedule(dynamic, 512)
+    for (int i = 0; i < n; ++i) {
+      bool done[2];
+      if (skip(i, done)) continue;
+      const double lim = tol * spacing[i];
+      const double rounding_e = roundingNoise(i);
+      all.assign(1, i);
+      ring.assign(1, i);
+      stamp[i] = i;
+      Fit ft;
+      for (int r = 1; r <= max_rings && !(done[0] && done[1]); ++r) {
+        next.clear();
+        for (const int p : ring)
+          for (const int* q = graph.begin(p); q != graph.end(p); ++q)
+            if (stamp[*q] != i) {
+              stamp[*q] = i;
+              if (usable(*q)) next.push_back(*q);
+            }
+        std::sort(next.begin(), next.end());  // fixed summation order
+        all.insert(all.end(), next.begin(), next.end());
+        ring.swap(next);
+        if (!fit(i, ft)) break;
+        for (int k = 0; k < 2; ++k) {
+          if (done[k]) continue;
+          // Raw e kept where the scatter, here or typically over the cloud, is not float
+          // rounding (sampling noise is the jets' business, a sharp edge's nonlinear e profile
+          // is signal), where noise cannot move a
+          // crossing by the tolerance, or where e is too far from zero (3 deviations) for its
+          // sign to be in doubt.
+          if (r == 1 && (rounding_e < 0.25 * ft.s[k] || !rounding_limited || ft.s[k] <= lim * ft.across[k] ||
+                         std::abs(ft.a[k]) > 3.0 * ft.s[k])) {
+            done[k] = true;
+            continue;
+          }
+          if (ft.s[k] <= lim * ft.across[k] * std::sqrt(double(ft.n)) || r == max_rings) {
+            (k == 0 ? emax : emin)[i] = static_cast<float>(ft.a[k]);
+            done[k] = true;
+          }
+        }
+      }
+    }
+  }
+  f.e_max.swap(emax);
+  f.e_min.swap(emin);
+}
+
 // Crest points of one type lying side by side across the crest (parallel directions, offset
 // mostly along the extremal direction) within suppress_radius x spacing are rival maxima of
 // one feature: noise in e, or the two flanks of a sharp edge, where a fitted k has a flat or
@@ -226,10 +396,14 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
   params.validate();
   const Eigen::VectorXf spacing = localSpacing(graph);
   const int threads = detail::resolveThreads(params.threads);
-  const bool rework = params.smooth_e_passes > 0 || params.e_from_k_rings > 0;
+  const bool denoise = params.e_noise_tolerance > 0.0f && params.e_noise_max_rings > 0;
+  const bool rework = params.smooth_e_passes > 0 || params.e_from_k_rings > 0 || denoise;
   CurvatureField reworked;
   if (rework) {
     reworked = field;
+    if (denoise)
+      denoiseExtremalities(points, graph, spacing, reworked, params.e_noise_tolerance, params.e_noise_max_rings,
+                           params.dominance, params.umbilic_ratio, threads);
     if (params.e_from_k_rings > 0) extremalitiesFromCurvature(points, graph, reworked, params.e_from_k_rings, threads);
     if (params.smooth_e_passes > 0) smoothExtremalities(graph, reworked, params.smooth_e_passes, threads);
   }

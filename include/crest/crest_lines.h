@@ -53,6 +53,12 @@ struct CrestLineParams {
   int e_from_k_rings = 0;       ///< > 0: e re-estimated as the least-squares gradient of k along t
                                 ///< over this many graph rings (for estimators whose e is poor);
                                 ///< 0: the estimator's e (default)
+  float e_noise_tolerance = 0.5f; ///< where float32 rounding of the coordinates makes e noisy enough to
+                                ///< move a zero crossing by more than this x spacing (local plane fit
+                                ///< of e: residual / gradient across), e is replaced by the plane over
+                                ///< the fewest rings that bring it within (0 = off). 1M ellipsoid:
+                                ///< rim 189 pieces -> 2; 20k accuracy figures unchanged
+  int e_noise_max_rings = 3;    ///< largest neighbourhood of that fit, in graph rings
   int smooth_e_passes = 0;      ///< passes of direction-aligned neighbour averaging of e before the
                                 ///< zero crossings (Hildebrandt et al. 2005). Off: one pass lifts
                                 ///< smooth-surface precision but blurs the narrow e sign change at
