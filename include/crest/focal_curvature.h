@@ -67,7 +67,12 @@ struct FocalParams {
   /// its meshes). Shrinks curvature by O(spacing^2 k^2), damps noise.
   bool presmooth = false;
   /// Spectral low-pass filter of the positions: keep this many lowest Laplacian eigenvectors
-  /// (0 = off). For noisy clouds of moderate size only (cost ~ a sparse Cholesky of N x N).
+  /// (0 = off). For noisy clouds of moderate size only (cost ~ a sparse Cholesky of N x N plus
+  /// Lanczos with 2 x modes vectors). Measured on the ellipsoid with 0.2-spacing noise (on top of
+  /// the automatic presmoothing / wider kernel), 1 thread, loaded machine: 5k points, modes
+  /// 0 / 50 / 150 / 300: k rel L2 0.315 / 0.295 / 0.253 / 0.265, points without an estimate
+  /// 138 / 12 / 24 / 42, 0.3 / 1.7 / 3.5 / 48 s; 20k points, 150 modes: k 0.223 vs 0.398 off,
+  /// 23 vs 399 invalid, 82 s vs ~1.3 s. Still 4x the tensor estimator's error: off by default.
   int lowpass_modes = 0;
   Derivative derivative = Derivative::NormalComponent;
   /// Neighbours used for the focal Jacobian: the first `jacobian_neighbors` of the graph
