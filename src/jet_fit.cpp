@@ -43,11 +43,24 @@ void JetParams::validate() const {
   if (!(tolerance > 0.0)) throw std::invalid_argument("JetParams.tolerance must be > 0");
   if (!(scale_floor >= 0.0)) throw std::invalid_argument("JetParams.scale_floor must be >= 0");
   if (jet_neighbors < 0) throw std::invalid_argument("JetParams.jet_neighbors must be >= 0");
-  if (noisy_neighbors < 1) throw std::invalid_argument("JetParams.noisy_neighbors must be >= 1");
   if (max_neighbors < 1) throw std::invalid_argument("JetParams.max_neighbors must be >= 1");
   if (!(noise_threshold > 0.0)) throw std::invalid_argument("JetParams.noise_threshold must be > 0");
-  if (!(noise_exponent >= 0.0)) throw std::invalid_argument("JetParams.noise_exponent must be >= 0");
   if (noisy_degree < 2 || noisy_degree > 4) throw std::invalid_argument("JetParams.noisy_degree must be 2, 3 or 4");
+  if (noisy_neighbors < 1) throw std::invalid_argument("JetParams.noisy_neighbors must be >= 1");
+  if (!(noise_exponent >= 0.0)) throw std::invalid_argument("JetParams.noise_exponent must be >= 0");
+  if (scale_degree < 2 || scale_degree > 4) throw std::invalid_argument("JetParams.scale_degree must be 2, 3 or 4");
+  if (scale_max_neighbors < 1) throw std::invalid_argument("JetParams.scale_max_neighbors must be >= 1");
+  if (pilot_neighbors < 1) throw std::invalid_argument("JetParams.pilot_neighbors must be >= 1");
+  if (!(scale_neighbors >= 1.0)) throw std::invalid_argument("JetParams.scale_neighbors must be >= 1");
+  if (!(scale_noise_ref > 0.0)) throw std::invalid_argument("JetParams.scale_noise_ref must be > 0");
+  if (!(scale_noise_exponent >= 0.0)) throw std::invalid_argument("JetParams.scale_noise_exponent must be >= 0");
+  if (!(scale_curvature_exponent >= 0.0))
+    throw std::invalid_argument("JetParams.scale_curvature_exponent must be >= 0");
+  if (!(minor_curvature_floor >= 0.0 && minor_curvature_floor <= 1.0))
+    throw std::invalid_argument("JetParams.minor_curvature_floor must be in [0, 1]");
+  if (extremality_factor < 1) throw std::invalid_argument("JetParams.extremality_factor must be >= 1");
+  if (circle_iterations < 0) throw std::invalid_argument("JetParams.circle_iterations must be >= 0");
+  if (!(circle_clip >= 0.0 && circle_clip < 1.0)) throw std::invalid_argument("JetParams.circle_clip must be in [0, 1)");
   if (!(max_condition > 1.0)) throw std::invalid_argument("JetParams.max_condition must be > 1");
 }
 
@@ -188,6 +201,7 @@ struct PointFitter {
   JetWorkspace ws;
   RingGatherer gather;
   std::vector<float> xyz, nrm;
+  Eigen::VectorXd z0;  // circle-correction scratch
   Eigen::Vector3d p, n0;
   int samples = 0;
   PointFitter(const Eigen::Matrix3Xf& pp, const Eigen::Matrix3Xf& n, const NeighborGraph& g, const NeighborGraph* nr)
@@ -199,8 +213,11 @@ struct PointFitter {
     if (!pts.col(i).allFinite()) return EstimateQuality::NonFinitePoint;
     const int want = K > 0 ? K : graph.degree(i);
     // The K nearest straight from a graph that has them (no ring search), else through the rings.
-    const std::vector<int>& nb =
-        near && want <= near->degree(i) ? gather.gather(pts, *near, i, want) : gather.gather(pts, graph, i, want);
+    // curvature_scale gathers up to 400 samples: 6 rings of a 20-NN graph can fall short of the
+    // 2K candidates the gatherer wants.
+    const int rings = prm.curvature_scale ? 8 : 6;
+    const std::vector<int>& nb = near && want <= near->degree(i) ? gather.gather(pts, *near, i, want, rings)
+                                                                 : gather.gather(pts, graph, i, want, rings);
     const int deg = static_cast<int>(nb.size());
     xyz.resize(3 * deg);
     nrm.resize(3 * deg);
@@ -241,6 +258,53 @@ void storeFit(CurvatureField& field, int i, const JetCore& jc) {
   field.e_min[i] = f.e_min;
   field.residual[i] = f.residual;
   field.quality[i] = static_cast<std::uint8_t>(EstimateQuality::Ok);
+}
+
+// Osculating-circle correction of a fit (JetParams::circle_iterations): ws still holds the
+// rows, heights and final weights of jc's frame. Each sample's height loses the part of the
+// circle of normal curvature kappa(theta) (the fitted quadratic's, |kappa| h capped at clip)
+// that a polynomial of the fit's degree cannot follow, and the fit is redone. Even terms only:
+// the cubic part (e) is left to the polynomial. Returns jc unchanged if a refit fails.
+detail::JetCore circleCorrected(JetWorkspace& ws, Eigen::VectorXd& z0, int n, const Eigen::Vector3d& p,
+                                const detail::JetCore& jc, const JetParams& prm) {
+  if (jc.quality != EstimateQuality::Ok || prm.circle_iterations <= 0) return jc;
+  const int m = detail::jetCoeffCount(jc.degree);
+  z0 = ws.z.head(n);
+  detail::PolyFit f = jc.fit;
+  const double clip = prm.circle_clip;
+  for (int it = 0; it < prm.circle_iterations; ++it) {
+    for (int t = 0; t < n; ++t) {
+      const double x = ws.At(1, t), y = ws.At(2, t);
+      const double rho2 = x * x + y * y;
+      double g = 0.0;
+      if (rho2 > 0.0) {
+        // Scaled units (h = 1, rho <= 1): kappa h = Q / rho^2 with Q = f_xx x^2 + 2 f_xy x y + f_yy y^2.
+        const double q = 2.0 * (f.c[3] * x * x + f.c[4] * x * y + f.c[5] * y * y);
+        const double kap = std::clamp(q / rho2, -clip, clip);
+        const double s2 = std::min(kap * kap * rho2, clip * clip);
+        // circle height kappa rho^2 / (1 + sqrt(1 - kappa^2 rho^2)) minus its parabola
+        g = kap * rho2 / (1.0 + std::sqrt(1.0 - s2)) - 0.5 * kap * rho2;
+      }
+      ws.z[t] = z0[t] - g;
+      ws.w[t] = ws.w_start[t] > 0.0 ? std::max(ws.w[t], 1e-3) : 0.0;
+    }
+    const detail::PolyFit g = detail::irlsFit(ws, n, m, prm, false);
+    if (!g.ok || !(g.condition <= prm.max_condition)) return jc;
+    f = g;
+  }
+  detail::JetCore out = jc;
+  out.fit = f;
+  out.monge = detail::mongeFromPoly(f.c, jc.degree, p, jc.u, jc.v, jc.n, jc.h);
+  return out;
+}
+
+// Normal curvature of a fit along a world tangent t (projected on its tangent plane).
+double normalCurvatureAlong(const detail::JetCore& jc, const Eigen::Vector3d& t) {
+  Eigen::Vector2d t2(t.dot(jc.monge.m1), t.dot(jc.monge.m2));
+  const double len = t2.norm();
+  if (!(len > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  t2 /= len;
+  return t2.dot(jc.monge.W * t2);
 }
 
 // Runs body(fitter, i) for every point in chunks, reporting progress between chunks.
@@ -306,6 +370,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // Stage 1: a robust jet of the requested degree per point on its jet_neighbors nearest samples.
   // Its residual, in units of the local sample spacing, says how noisy the neighbourhood is.
   std::vector<float> eta(n, std::numeric_limits<float>::quiet_NaN());
+  std::vector<float> spacing(n, std::numeric_limits<float>::quiet_NaN());
   const std::vector<int> order = mortonOrder(points);
   const double f1 = params.adaptive_scale ? 0.5 : 1.0;
   forEachPoint(points, normal_guess, graph, jet_graph, threads, order, progress, 0.0, f1, [&](PointFitter& f, int i) {
@@ -318,44 +383,101 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     storeFit(field, i, jc);
     if (jc.quality == EstimateQuality::Ok) {
       // Spacing of `samples` points spread over a disc of radius h.
-      const double spacing = jc.h * std::sqrt(M_PI / f.samples);
-      eta[i] = static_cast<float>(jc.fit.scale * jc.h / spacing);
+      const double sp = jc.h * std::sqrt(M_PI / f.samples);
+      spacing[i] = static_cast<float>(sp);
+      eta[i] = static_cast<float>(jc.fit.scale * jc.h / sp);
     }
   });
   if (!params.adaptive_scale) return field;
-  // Stage 2: where the residual shows noise, the jet is refitted on a larger neighbourhood (the
-  // curvature noise of a fit of radius r falls like sigma * spacing / r^3) with a lower degree
-  // (less variance for the same radius); e, which is a derivative more, gets the largest one.
+  // Stage 2: where the residual shows noise, the jet is refitted on a larger neighbourhood.
+  // Default: K from the noise level alone (the curvature noise of a fit of radius r falls like
+  // sigma * spacing / r^3) with a lower degree (less variance for the same radius); e, which is
+  // a derivative more, gets the largest one. curvature_scale: k and t at degree scale_degree on
+  // a per-point K that shrinks with the curvature (JetParams::scale_neighbors), with the
+  // osculating-circle correction; e on extremality_factor x as many.
   CurvatureField out = field;
   forEachPoint(points, normal_guess, graph, nullptr, threads, order, progress, f1, 1.0, [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
-    // Local noise level: median over the point and its graph neighbours (an outlier's own
-    // residual should not decide for its neighbourhood, nor one lucky fit).
-    float vals[64];
-    int m = 0;
+    // Local noise level and spacing: medians over the point and its graph neighbours (an
+    // outlier's own residual should not decide for its neighbourhood, nor one lucky fit).
+    float vals[64], sps[64];
+    int m = 0, ms = 0;
     if (std::isfinite(eta[i])) vals[m++] = eta[i];
-    for (const int* j = graph.begin(i); j != graph.end(i) && m < 64; ++j)
+    if (std::isfinite(spacing[i])) sps[ms++] = spacing[i];
+    for (const int* j = graph.begin(i); j != graph.end(i) && m < 64; ++j) {
       if (std::isfinite(eta[*j])) vals[m++] = eta[*j];
-    if (m == 0) return;
+      if (std::isfinite(spacing[*j])) sps[ms++] = spacing[*j];
+    }
+    if (m == 0 || ms == 0) return;
     std::nth_element(vals, vals + m / 2, vals + m);
     const double noise = vals[m / 2];
     if (noise <= params.noise_threshold) return;
-    const double grow = std::pow(noise / params.noise_threshold, params.noise_exponent);
-    const int K = std::min(params.max_neighbors,
-                           std::max(params.jet_neighbors, static_cast<int>(std::lround(params.noisy_neighbors * grow))));
-    const int Ke = std::min(params.max_neighbors, 2 * K);
-    if (f.load(i, std::max(K, Ke), params) != EstimateQuality::Ok) return;
+    if (!params.curvature_scale) {
+      const double grow = std::pow(noise / params.noise_threshold, params.noise_exponent);
+      const int K = std::min(params.max_neighbors,
+                             std::max(params.jet_neighbors, static_cast<int>(std::lround(params.noisy_neighbors * grow))));
+      const int Ke = std::min(params.max_neighbors, 2 * K);
+      if (f.load(i, std::max(K, Ke), params) != EstimateQuality::Ok) return;
+      JetParams pk = params;
+      pk.degree = std::min(params.degree, params.noisy_degree);
+      const JetCore jk = f.fitPrefix(K + 1, pk, false);
+      if (jk.quality != EstimateQuality::Ok) return;
+      storeFit(out, i, jk);
+      if (Ke > K) {
+        const JetCore je = f.fitPrefix(Ke + 1, pk, false);
+        if (je.quality == EstimateQuality::Ok && je.degree >= 3) {
+          out.e_max[i] = static_cast<float>(detail::extremalityAlong(je, out.t_max.col(i).cast<double>()));
+          out.e_min[i] = static_cast<float>(detail::extremalityAlong(je, out.t_min.col(i).cast<double>()));
+        }
+      }
+      return;
+    }
+    std::nth_element(sps, sps + ms / 2, sps + ms);
+    const double sp = sps[ms / 2];
+    if (f.load(i, params.scale_max_neighbors, params) != EstimateQuality::Ok) return;
+    const int avail = f.samples - 1;
     JetParams pk = params;
-    pk.degree = std::min(params.degree, params.noisy_degree);
-    const JetCore jk = f.fitPrefix(K + 1, pk, false);
+    pk.degree = std::min(params.degree, params.scale_degree);
+    const detail::JetCore pilot = f.fitPrefix(std::min(params.pilot_neighbors, avail) + 1, pk, false);
+    if (pilot.quality != EstimateQuality::Ok) return;
+    const Eigen::Vector2d pk2 = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(pilot.monge.W).eigenvalues().cwiseAbs();
+    const double kap_major = pk2.maxCoeff();
+    const double kap_minor = std::max(pk2.minCoeff(), params.minor_curvature_floor * kap_major);
+    const double noise_factor = std::pow(noise / params.scale_noise_ref, params.scale_noise_exponent);
+    auto samplesFor = [&](double kappa) {
+      const double ks = std::max(kappa * sp, 1e-3) / 0.05;
+      const double K = params.scale_neighbors * noise_factor * std::pow(ks, -params.scale_curvature_exponent);
+      return std::clamp(static_cast<int>(std::lround(K)), std::min(params.jet_neighbors, avail), avail);
+    };
+    const int K1 = samplesFor(kap_major), K2 = samplesFor(kap_minor);
+    const int n1 = std::min(K1 + 1, f.samples);
+    detail::JetCore jk = circleCorrected(f.ws, f.z0, n1, f.p, f.fitPrefix(n1, pk, false), pk);
     if (jk.quality != EstimateQuality::Ok) return;
     storeFit(out, i, jk);
-    if (Ke > K) {
-      const JetCore je = f.fitPrefix(Ke + 1, pk, false);
-      if (je.quality == EstimateQuality::Ok && je.degree >= 3) {
-        out.e_max[i] = static_cast<float>(detail::extremalityAlong(je, out.t_max.col(i).cast<double>()));
-        out.e_min[i] = static_cast<float>(detail::extremalityAlong(je, out.t_min.col(i).cast<double>()));
+    const Eigen::Vector3d t_max = out.t_max.col(i).cast<double>(), t_min = out.t_min.col(i).cast<double>();
+    if (K2 > K1) {
+      // The smaller |k| from the wider fit, along the first fit's direction, kept in order.
+      const int n2 = std::min(K2 + 1, f.samples);
+      const detail::JetCore j2 = circleCorrected(f.ws, f.z0, n2, f.p, f.fitPrefix(n2, pk, false), pk);
+      if (j2.quality == EstimateQuality::Ok) {
+        if (std::abs(out.k_min[i]) <= std::abs(out.k_max[i])) {
+          const double k = normalCurvatureAlong(j2, t_min);
+          if (std::isfinite(k)) out.k_min[i] = static_cast<float>(std::min<double>(k, out.k_max[i]));
+        } else {
+          const double k = normalCurvatureAlong(j2, t_max);
+          if (std::isfinite(k)) out.k_max[i] = static_cast<float>(std::max<double>(k, out.k_min[i]));
+        }
       }
+    }
+    // e along the stored directions from a degree-3 fit on a wider neighbourhood.
+    out.e_max[i] = out.e_min[i] = std::numeric_limits<float>::quiet_NaN();
+    const int ne = std::min(params.extremality_factor * K1 + 1, f.samples);
+    JetParams pe = params;
+    pe.degree = std::min(params.degree, 3);
+    const detail::JetCore je = f.fitPrefix(ne, pe, false);
+    if (je.quality == EstimateQuality::Ok && je.degree >= 3) {
+      out.e_max[i] = static_cast<float>(detail::extremalityAlong(je, t_max));
+      out.e_min[i] = static_cast<float>(detail::extremalityAlong(je, t_min));
     }
   });
   return out;

@@ -15,6 +15,16 @@
 //     per-point jets reach k 0.15-0.23, |e| 0.28-1.5 (CGAL's best hand-picked setting per case:
 //     k 0.09-0.15, |e| 0.5). The assertions below pin what we reach so it cannot regress;
 //   robust vs plain least squares on k: 2x asked, 1.02-1.29x reached -- NOT met.
+// Opt-in JetParams::curvature_scale (per-point K ~ kappa^-0.4, quadratic + osculating-circle
+// correction, e from a cubic on 4x as many samples), same noisy cases: ellipsoid k 0.068 / 0.099,
+//   |e| 0.58 / 0.71; Monge k 0.130 / 0.184, |e| 0.78 / 0.29 (|e_min| meets its bar); sphere k
+//   0.071 / 0.072 (default 0.095 / 0.065); torus 0.067 / 0.105 (default 0.24 / 0.093). Still NOT
+//   the k <= 0.05 / |e| <= 0.4 bars: even an oracle picking, per point, the best of K = 52..400
+//   quadratic fits with the exact answer reaches only k 0.058 / 0.118 (ellipsoid) and
+//   0.097 / 0.135 (Monge), so per-point fits of 5,000 samples at this noise cannot give them.
+//   Robust vs plain least squares with it: 1.01x (ellipsoid), 1.10x (Monge) on k -- the plain
+//   fit improves as much (its |e| does not: 0.96 vs 0.58 on the ellipsoid). Not the default yet
+//   because of the crest lines (see JetParams::curvature_scale).
 #include "jet_accuracy_eval.h"
 
 #include <crest/analytic_surface.h>
@@ -109,6 +119,32 @@ TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormals) {
   for (const char* name : {"sphere", "torus"}) {
     const auto m = run(name, 0.2, 0.02);
     EXPECT_GE(m.outward, 0.99) << name;
+  }
+}
+
+TEST_F(JetAccuracy, NoisyCurvatureScale) {
+  crest::CurvatureParams cs;
+  cs.jet.curvature_scale = true;
+  crest::CurvatureParams plain = cs;
+  plain.jet.robust = crest::RobustLoss::None;
+  // Measured + ~10 % (see the header); the Monge |e_min| asserts its bar 0.4. ls_ratio 0 = not run.
+  const struct { const char* name; double k_max, k_min, e_max, e_min, ls_ratio; } cases[] = {
+      {"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95},
+      {"monge", 0.143, 0.203, 0.86, 0.40, 1.0},
+      {"sphere", 0.079, 0.080, 1e9, 1e9, 0.0},
+      {"torus", 0.074, 0.116, 1e30, 1e30, 0.0}};
+  for (const auto& c : cases) {
+    const auto m = run(c.name, 0.2, 0.02, cs, "(curv scale)");
+    EXPECT_EQ(m.invalid, 0) << c.name;
+    EXPECT_LE(m.k_max, c.k_max) << c.name;
+    EXPECT_LE(m.k_min, c.k_min) << c.name;
+    EXPECT_LE(m.e_max, c.e_max) << c.name;
+    EXPECT_LE(m.e_min, c.e_min) << c.name;
+    EXPECT_GE(m.outward, 0.99) << c.name;
+    if (c.ls_ratio > 0) {
+      const auto ls = run(c.name, 0.2, 0.02, plain, "(curv, plain LS)");
+      EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
+    }
   }
 }
 

@@ -69,20 +69,61 @@ struct JetParams {
   int jet_neighbors = 26;
   /// Per-point scale. eta = the jet's robust residual scale in units of the local sample spacing,
   /// median over the point and its graph neighbours. Clean data: eta < noise_threshold, the
-  /// first jet is kept (k, t, e exact to O(r^3) / O(r^2)). Noisy data: k and t are refitted with
-  /// degree min(degree, noisy_degree) on K = noisy_neighbors * (eta / noise_threshold)^
-  /// noise_exponent samples (at least jet_neighbors, at most max_neighbors), and e, which is a
-  /// derivative more, on 2K. The curvature noise of a fit of radius r falls like
-  /// sigma * spacing / r^3, its bias rises like r^2: the exponent 1.5 is the measured best of
-  /// 1, 1.5, 2 on the noisy ellipsoid and Monge bumps (0.2 x spacing gives K ~ 240). A threshold
-  /// of 0.02 leaves no clean point refitted and no noisy one unrefitted (0.05 let some noisy
-  /// points through). Off: the first jet everywhere.
+  /// first jet is kept (k, t, e exact to O(r^3) / O(r^2)). A threshold of 0.02 leaves no clean
+  /// point refitted and no noisy one unrefitted (0.05 let some noisy points through). Off: the
+  /// first jet everywhere.
+  ///
+  /// Noisy data, default (curvature_scale off): k and t are refitted with degree min(degree,
+  /// noisy_degree) on K = noisy_neighbors * (eta / noise_threshold)^noise_exponent samples (at
+  /// least jet_neighbors, at most max_neighbors), and e on 2K. The exponent 1.5 is the measured
+  /// best of 1, 1.5, 2 on the noisy ellipsoid and Monge bumps (0.2 x spacing gives K ~ 240).
   bool adaptive_scale = true;
   double noise_threshold = 0.02;
   double noise_exponent = 1.5;
   int noisy_degree = 3;
   int noisy_neighbors = 8;
   int max_neighbors = 256;
+  /// Noisy data, curvature_scale on (opt-in; tests/test_jet_accuracy, 0.2 x spacing + 2 %
+  /// outliers: ellipsoid k 0.22 / 0.16 -> 0.068 / 0.099, Monge 0.15 / 0.20 -> 0.13 / 0.18, |e|
+  /// 0.62 / 0.98 -> 0.58 / 0.71 and 1.52 / 0.28 -> 0.78 / 0.29): k and t are refitted at degree
+  /// scale_degree with a per-point number of samples chosen from the curvature. The curvature
+  /// noise of a quadratic fit of radius r falls like sigma / (r^3 sqrt(density)), its bias grows
+  /// like r^2 times the curvature variation, so the best r shrinks where the surface bends:
+  /// K(kappa) = scale_neighbors * (eta / scale_noise_ref)^scale_noise_exponent *
+  /// (kappa * spacing / 0.05)^-scale_curvature_exponent, clamped to [jet_neighbors,
+  /// scale_max_neighbors], kappa = max |k| of a pilot fit on pilot_neighbors samples. The smaller
+  /// principal curvature bends the neighbourhood less, so it is refitted on K(max(|k_small|,
+  /// minor_curvature_floor x |k_large|)) samples (projected on the first fit's direction).
+  /// Measured on the ellipsoid, Monge bumps, torus and sphere: the best fixed K per curvature
+  /// bin follows kappa^-0.4 (K ~ 300 where kappa * spacing ~ 0.01, ~ 100 at 0.15); an ICI /
+  /// Lepski selection over K = 52..400 with the fits' own covariance was worse everywhere (the
+  /// nested estimates are correlated and a single early stop at a noisy small scale costs more
+  /// than the bias it avoids). e, a derivative more, comes from a degree-3 fit on
+  /// extremality_factor x K samples (4: the measured best of 1, 2, 4 for the ellipsoid and Monge
+  /// |e|; on the torus, whose tube is narrower than such a neighbourhood, 2 is better).
+  /// Not the default: its k errors are smooth over the neighbourhood size, so the crest-line
+  /// significance test (which reads the local spread of k as the noise) takes them for
+  /// features: 20k noisy sphere / cylinder keep 24 % / 9 % of the crest length instead of
+  /// 0 % / 0.7 % (tests/test_crest_lines_accuracy), while the noisy Monge recall rises.
+  bool curvature_scale = false;
+  int scale_degree = 2;
+  int pilot_neighbors = 104;
+  double scale_neighbors = 150.0;
+  double scale_noise_ref = 0.17;  // the eta measured at noise 0.2 x spacing (it reads ~15 % low)
+  double scale_noise_exponent = 0.4;
+  double scale_curvature_exponent = 0.4;
+  double minor_curvature_floor = 0.3;
+  int extremality_factor = 4;
+  int scale_max_neighbors = 400;
+  /// curvature_scale: osculating-circle correction of the noisy quadratic fits: a parabola fitted to a surface of
+  /// normal curvature kappa over radius r reads kappa (1 + (kappa r)^2 / 4) (the quartic term
+  /// kappa^3 r^4 / 8 of every normal section), which at the scales noise needs is the dominant
+  /// bias (unit sphere, K = 400: k error 0.096 -> 0.012). The heights are corrected by the
+  /// circle-minus-parabola term of the fitted quadratic's own normal curvature, refitted
+  /// circle_iterations times; |kappa| r is capped at circle_clip, since where the neighbourhood
+  /// spans most of a radius of curvature the curvature varies too and the circle overshoots.
+  int circle_iterations = 1;
+  double circle_clip = 0.6;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 
