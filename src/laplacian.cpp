@@ -22,44 +22,69 @@ namespace {
 
 using detail::resolveThreads;
 
-// Area of the cell {x : x . q <= |q|^2 / 2 for all q} inside the square [-half, half]^2
-// (Sutherland-Hodgman clipping by each bisector, on fixed arrays: a convex cell clipped by
+// The cell {x : x . q <= |q|^2 / 2 for all q} inside the square [-half, half]^2, by
+// Sutherland-Hodgman clipping with each bisector on fixed arrays (a convex cell clipped by
 // `count` half-planes has at most 4 + count vertices). A bisector farther from the origin than
-// every vertex (|q| / 2 > max vertex radius) cuts nothing and is skipped; the area is the same.
-double voronoiCellArea(const Eigen::Vector2d* q, int count, double half) {
-  constexpr int kMax = 4 + 64;
-  if (count > kMax - 4) count = kMax - 4;
-  Eigen::Vector2d buf[2][kMax];
-  Eigen::Vector2d* poly = buf[0];
-  Eigen::Vector2d* out = buf[1];
-  poly[0] = {-half, -half};
-  poly[1] = {half, -half};
-  poly[2] = {half, half};
-  poly[3] = {-half, half};
-  int size = 4;
+// every vertex (|q| / 2 > max vertex radius) cuts nothing and is skipped. With kLabels, edge k
+// (vertex k to k + 1) is labelled by the index of the bisector it lies on, -1 for the square.
+constexpr int kMaxCell = 4 + 64;
+struct VoronoiCell {
+  Eigen::Vector2d vertex[kMaxCell];
+  int label[kMaxCell];
+  int size = 0;  ///< 0 when the cell degenerated (fewer than 3 vertices)
+  int next(int k) const { return k + 1 < size ? k + 1 : 0; }
+};
+
+template <bool kLabels>
+void clipVoronoiCell(const Eigen::Vector2d* q, int count, double half, VoronoiCell& cell) {
+  if (count > kMaxCell - 4) count = kMaxCell - 4;
+  VoronoiCell scratch;
+  VoronoiCell* poly = &cell;
+  VoronoiCell* out = &scratch;
+  poly->vertex[0] = {-half, -half};
+  poly->vertex[1] = {half, -half};
+  poly->vertex[2] = {half, half};
+  poly->vertex[3] = {-half, half};
+  if (kLabels) std::fill(poly->label, poly->label + 4, -1);
+  poly->size = 4;
   double reach2 = 2.0 * half * half;  // max squared vertex radius (an upper bound)
   for (int s = 0; s < count; ++s) {
     const double c = 0.5 * q[s].squaredNorm();
     if (!(c > 0.0)) continue;  // a duplicate of the point clips nothing sensible
     if (0.5 * c > reach2) continue;  // |q|^2 / 4 > max |x|^2
     int m = 0;
-    for (int k = 0; k < size; ++k) {
-      const Eigen::Vector2d& a = poly[k];
-      const Eigen::Vector2d& b = poly[k + 1 < size ? k + 1 : 0];
+    for (int k = 0; k < poly->size; ++k) {
+      const Eigen::Vector2d& a = poly->vertex[k];
+      const Eigen::Vector2d& b = poly->vertex[poly->next(k)];
       const double fa = a.dot(q[s]) - c, fb = b.dot(q[s]) - c;
-      if (fa <= 0.0) out[m++] = a;
-      if ((fa < 0.0) != (fb < 0.0)) out[m++] = a + (fa / (fa - fb)) * (b - a);
+      if (fa <= 0.0) {
+        if (kLabels) out->label[m] = poly->label[k];
+        out->vertex[m++] = a;
+      }
+      if ((fa < 0.0) != (fb < 0.0)) {
+        // leaving the half-plane: along the new bisector; entering: the old edge
+        if (kLabels) out->label[m] = fa < 0.0 ? s : poly->label[k];
+        out->vertex[m++] = a + (fa / (fa - fb)) * (b - a);
+      }
     }
+    out->size = m;
     std::swap(poly, out);
-    size = m;
-    if (size < 3) return 0.0;
+    if (m < 3) break;
     reach2 = 0.0;
-    for (int k = 0; k < size; ++k) reach2 = std::max(reach2, poly[k].squaredNorm());
+    for (int k = 0; k < m; ++k) reach2 = std::max(reach2, poly->vertex[k].squaredNorm());
   }
+  if (poly != &cell) cell = *poly;
+  if (cell.size < 3) cell.size = 0;
+}
+
+// Area of the Voronoi cell of the origin among q, inside the square (see clipVoronoiCell).
+double voronoiCellArea(const Eigen::Vector2d* q, int count, double half) {
+  VoronoiCell cell;
+  clipVoronoiCell<false>(q, count, half, cell);
   double area2 = 0.0;
-  for (int k = 0; k < size; ++k) {
-    const Eigen::Vector2d& a = poly[k];
-    const Eigen::Vector2d& b = poly[k + 1 < size ? k + 1 : 0];
+  for (int k = 0; k < cell.size; ++k) {
+    const Eigen::Vector2d& a = cell.vertex[k];
+    const Eigen::Vector2d& b = cell.vertex[cell.next(k)];
     area2 += a.x() * b.y() - b.x() * a.y();
   }
   return 0.5 * std::abs(area2);
@@ -68,57 +93,20 @@ double voronoiCellArea(const Eigen::Vector2d* q, int count, double half) {
 // The 1-ring of the origin in the planar Delaunay triangulation of {0} and q, read off its
 // Voronoi cell: the Delaunay neighbours are the q whose bisectors bound the cell, the cell
 // vertices are the circumcentres of the fan triangles (0, q_a, q_b) with a, b consecutive around
-// the cell. Clipping as in voronoiCellArea, with each polygon edge labelled by the bisector it
-// lies on (-1: the bounding square, i.e. the fan is open there). Outputs, per neighbour s,
-// weight[s] = (Voronoi edge length) / |q_s| = (cot alpha + cot beta) / 2, the cotan weight of the
-// edge in the local Delaunay triangulation (0 if not a Delaunay neighbour), and returns the area
-// of the fan triangles.
+// the cell (edges labelled -1 lie on the bounding square: the fan is open there). Outputs, per
+// neighbour s, weight[s] = (Voronoi edge length) / |q_s| = (cot alpha + cot beta) / 2, the
+// cotan weight of the edge in the local Delaunay triangulation (0 if not a Delaunay neighbour),
+// and returns the area of the fan triangles.
 double delaunayFan(const Eigen::Vector2d* q, int count, double half, double* weight) {
-  constexpr int kMax = 4 + 64;
-  if (count > kMax - 4) count = kMax - 4;
-  Eigen::Vector2d buf[2][kMax];
-  int lab[2][kMax];
-  Eigen::Vector2d* poly = buf[0];
-  Eigen::Vector2d* out = buf[1];
-  int* pl = lab[0];
-  int* ol = lab[1];
-  poly[0] = {-half, -half};
-  poly[1] = {half, -half};
-  poly[2] = {half, half};
-  poly[3] = {-half, half};
-  for (int k = 0; k < 4; ++k) pl[k] = -1;
-  int size = 4;
-  double reach2 = 2.0 * half * half;
-  for (int s = 0; s < count; ++s) {
-    weight[s] = 0.0;
-    const double c = 0.5 * q[s].squaredNorm();
-    if (!(c > 0.0) || 0.5 * c > reach2) continue;
-    int m = 0;
-    for (int k = 0; k < size; ++k) {
-      const Eigen::Vector2d& a = poly[k];
-      const Eigen::Vector2d& b = poly[k + 1 < size ? k + 1 : 0];
-      const double fa = a.dot(q[s]) - c, fb = b.dot(q[s]) - c;
-      if (fa <= 0.0) {
-        ol[m] = pl[k];
-        out[m++] = a;
-      }
-      if ((fa < 0.0) != (fb < 0.0)) {
-        ol[m] = fa < 0.0 ? s : pl[k];  // leaving: along the new bisector; entering: the old edge
-        out[m++] = a + (fa / (fa - fb)) * (b - a);
-      }
-    }
-    std::swap(poly, out);
-    std::swap(pl, ol);
-    size = m;
-    if (size < 3) return 0.0;
-    reach2 = 0.0;
-    for (int k = 0; k < size; ++k) reach2 = std::max(reach2, poly[k].squaredNorm());
-  }
+  if (count > kMaxCell - 4) count = kMaxCell - 4;
+  std::fill(weight, weight + count, 0.0);
+  VoronoiCell cell;
+  clipVoronoiCell<true>(q, count, half, cell);
   double fan2 = 0.0;
-  for (int k = 0; k < size; ++k) {
-    const int sa = pl[k], sb = pl[k + 1 < size ? k + 1 : 0];
+  for (int k = 0; k < cell.size; ++k) {
+    const int sa = cell.label[k], sb = cell.label[cell.next(k)];
     if (sa < 0) continue;
-    const double len = (poly[k + 1 < size ? k + 1 : 0] - poly[k]).norm();
+    const double len = (cell.vertex[cell.next(k)] - cell.vertex[k]).norm();
     weight[sa] += len / q[sa].norm();
     if (sb >= 0 && sb != sa) fan2 += std::abs(q[sa].x() * q[sb].y() - q[sa].y() * q[sb].x());
   }
