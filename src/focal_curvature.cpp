@@ -100,17 +100,9 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
           ? pointwiseNormals(input_points, graph, normal_guess, params.normal_degree, nt, detect ? &residual : nullptr)
           : normal_guess;
   if (detect) {
-    std::vector<float> r;
-    r.reserve(n);
-    for (int i = 0; i < n; ++i)
-      if (std::isfinite(residual[i])) r.push_back(residual[i]);
-    const double h = graph.meanSpacing();
-    if (!r.empty() && h > 0.0) {
-      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-      if (r[r.size() / 2] / (2.0 * h) > params.noise_threshold) {
-        presmooth = true;
-        lp.kernel_width = std::max(lp.kernel_width, params.noisy_kernel_width);
-      }
+    if (detail::medianNoiseRatio(residual, graph.meanSpacing()) > params.noise_threshold) {
+      presmooth = true;
+      lp.kernel_width = std::max(lp.kernel_width, params.noisy_kernel_width);
     }
   }
   Eigen::Matrix3Xf points = presmooth ? neighbourAverage(input_points, graph, nt) : input_points;

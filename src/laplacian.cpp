@@ -77,6 +77,24 @@ void clipVoronoiCell(const Eigen::Vector2d* q, int count, double half, VoronoiCe
   if (cell.size < 3) cell.size = 0;
 }
 
+// Coordinates of the first `deg` graph neighbours of i in a tangent basis of the unit normal nrm
+// (any rotation: cell areas and cotan weights do not depend on it), appended to q (cleared);
+// returns the half-width of the clipping square, the distance to the deg-th neighbour.
+double tangentNeighbours(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, int i, int deg,
+                         const Eigen::Vector3d& nrm, std::vector<Eigen::Vector2d>& q) {
+  const Eigen::Vector3d e1 =
+      (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(nrm).normalized();
+  const Eigen::Vector3d e2 = nrm.cross(e1);
+  const Eigen::Vector3d p = points.col(i).cast<double>();
+  q.clear();
+  const int* nb = graph.begin(i);
+  for (int a = 0; a < deg; ++a) {
+    const Eigen::Vector3d d = points.col(nb[a]).cast<double>() - p;
+    q.emplace_back(d.dot(e1), d.dot(e2));
+  }
+  return std::sqrt(static_cast<double>(graph.sqDistBegin(i)[deg - 1]));
+}
+
 // Area of the Voronoi cell of the origin among q, inside the square (see clipVoronoiCell).
 double voronoiCellArea(const Eigen::Vector2d* q, int count, double half) {
   VoronoiCell cell;
@@ -148,18 +166,7 @@ Eigen::VectorXd pointAreas(const Eigen::Matrix3Xf& points, const NeighborGraph& 
       const Eigen::Vector3d nrm = normals.col(i).cast<double>();
       const int deg = std::min(graph.degree(i), area_neighbors);
       if (!nrm.allFinite() || deg < 3) continue;
-      // Any tangent basis: the cell area does not depend on its rotation.
-      const Eigen::Vector3d e1 =
-          (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(nrm).normalized();
-      const Eigen::Vector3d e2 = nrm.cross(e1);
-      const Eigen::Vector3d p = points.col(i).cast<double>();
-      q.clear();
-      const int* nb = graph.begin(i);
-      for (int a = 0; a < deg; ++a) {
-        const Eigen::Vector3d d = points.col(nb[a]).cast<double>() - p;
-        q.emplace_back(d.dot(e1), d.dot(e2));
-      }
-      const double half = std::sqrt(static_cast<double>(graph.sqDistBegin(i)[deg - 1]));
+      const double half = tangentNeighbours(points, graph, i, deg, nrm, q);
       area[i] = voronoiCellArea(q.data(), static_cast<int>(q.size()), half);
     }
   }
@@ -371,17 +378,7 @@ PointLaplacian buildFanLaplacian(const Eigen::Matrix3Xf& points, const NeighborG
       const Eigen::Vector3d nrm = normals.col(i).cast<double>();
       const int deg = std::min(graph.degree(i), kk);
       if (!nrm.allFinite() || deg < 3) continue;
-      Eigen::Vector3d e1, e2;
-      e1 = (std::abs(nrm.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(nrm).normalized();
-      e2 = nrm.cross(e1);
-      const Eigen::Vector3d p = points.col(i).cast<double>();
-      q.clear();
-      const int* nb = graph.begin(i);
-      for (int a = 0; a < deg; ++a) {
-        const Eigen::Vector3d d = points.col(nb[a]).cast<double>() - p;
-        q.emplace_back(d.dot(e1), d.dot(e2));
-      }
-      const double half = std::sqrt(static_cast<double>(graph.sqDistBegin(i)[deg - 1]));
+      const double half = tangentNeighbours(points, graph, i, deg, nrm, q);
       const double fan = delaunayFan(q.data(), deg, half, w.data() + static_cast<std::size_t>(i) * kk);
       L.area[i] = fan / 3.0;
     }

@@ -68,20 +68,11 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
   const NeighborGraph* g1 = &graph;
   int derivative_neighbors = params.derivative_neighbors;
   if (params.refine_normals && params.noise_threshold > 0.0) {
-    std::vector<float> r;
-    r.reserve(n);
-    for (int i = 0; i < n; ++i)
-      if (std::isfinite(residual[i])) r.push_back(residual[i]);
-    const double h = graph.meanSpacing();
-    if (!r.empty() && h > 0.0) {
-      std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
-      const double eta = r[r.size() / 2] / (2.0 * h);
-      if (eta > params.noise_threshold) {
-        noisy_graph = buildNeighborGraph(points, NeighborhoodParams::knn(params.noisy_neighbors), nt);
-        g1 = &noisy_graph;
-        normals = pointwiseNormals(points, noisy_graph, normal_guess, params.normal_degree, nt);
-        derivative_neighbors = std::max(derivative_neighbors, params.noisy_neighbors);
-      }
+    if (detail::medianNoiseRatio(residual, graph.meanSpacing()) > params.noise_threshold) {
+      noisy_graph = buildNeighborGraph(points, NeighborhoodParams::knn(params.noisy_neighbors), nt);
+      g1 = &noisy_graph;
+      normals = pointwiseNormals(points, noisy_graph, normal_guess, params.normal_degree, nt);
+      derivative_neighbors = std::max(derivative_neighbors, params.noisy_neighbors);
     }
   }
   const NeighborGraph& tgraph = *g1;

@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <vector>
 
 namespace crest {
 namespace detail {
@@ -126,6 +128,18 @@ inline bool jetNormal(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, 
     case 4: return jetNormalFixed<4>(points, p, nb, count, guess, normal, residual);
     default: return false;
   }
+}
+
+// The cloud's noise level for the estimators' noise switches: the median finite fit residual in
+// units of twice the mean spacing; NaN when nothing is finite or the spacing is not positive.
+inline double medianNoiseRatio(const Eigen::VectorXf& residual, double mean_spacing) {
+  std::vector<float> r;
+  r.reserve(residual.size());
+  for (Eigen::Index i = 0; i < residual.size(); ++i)
+    if (std::isfinite(residual[i])) r.push_back(residual[i]);
+  if (r.empty() || !(mean_spacing > 0.0)) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return r[r.size() / 2] / (2.0 * mean_spacing);
 }
 
 }  // namespace detail
