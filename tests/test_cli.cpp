@@ -195,8 +195,8 @@ class CliCurvatureMethod : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(CliCurvatureMethod, ExactPropertyNamesIndexAlignedNaNForFailures) {
   const std::string method = GetParam();
-  // Measured max |k - 0.5| on this sphere: jet 0.0014, tensor 0.0021, focal 0.025.
-  const double tol = method == "focal" ? 0.1 : 0.05;
+  // Measured max |k - 0.5| on this sphere: jet 0.0014, tensor 0.0021, focal 0.025; about 3x margin.
+  const double tol = method == "focal" ? 0.075 : method == "tensor" ? 0.0065 : 0.0045;
   // A sphere of radius 2 with one NaN point in the middle: k = +1/2 (outward, convex positive).
   const std::string gen = tmpPath("curv_sphere_" + method + ".xyz"), in = tmpPath("curv_in_" + method + ".xyz"),
                     out = tmpPath("curv_out_" + method + ".ply");
