@@ -12,7 +12,9 @@
 // a sparse matrix on the symmetrised graph; same numbers as focal to round-off, slower).
 // Errors: relative L2 = sqrt(sum (est - exact)^2 / sum exact^2); max = max |est - exact| /
 // max |exact| (crest::detail::compareWithExact, the same metric the tests assert).
-// Usage: bench_estimators [speed_points=1000000] [accuracy_points=20000] [threads=0]
+// Usage: bench_estimators [speed_points=1000000] [accuracy_points=20000] [threads=0] [methods]
+//   methods: comma-separated subset of jet,tensor,focal,focal-asm (default all); accuracy_points
+//   0 skips the accuracy table (for profiling one estimator).
 #include <crest/analytic_surface.h>
 #include <crest/focal_curvature.h>
 #include <crest/jet_fit.h>
@@ -26,6 +28,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <algorithm>
 #include <cstdlib>
 #include <ctime>
 #include <functional>
@@ -91,6 +94,18 @@ int main(int argc, char** argv) {
   const int acc_n = argc > 2 ? std::atoi(argv[2]) : 20000;
   const int threads = argc > 3 ? std::atoi(argv[3]) : 0;
   const int nt = threads > 0 ? threads : omp_get_max_threads();
+  const std::string only = argc > 4 ? argv[4] : "";
+  auto selected = [&](int m) {
+    if (only.empty()) return true;
+    const std::string name = kMethods[m];
+    std::size_t b = 0;
+    while (b <= only.size()) {
+      const std::size_t e = std::min(only.find(',', b), only.size());
+      if (only.compare(b, e - b, name) == 0) return true;
+      b = e + 1;
+    }
+    return false;
+  };
   std::printf("bench_estimators: accuracy at %d points, speed at %d points, %d threads\n\n", acc_n, speed_n, nt);
 
   // ---- accuracy -------------------------------------------------------------------------
@@ -105,9 +120,11 @@ int main(int argc, char** argv) {
     double margin;
   } cases[] = {{"ellipsoid", ellipsoid.get(), 0.0}, {"monge", monge.get(), 0.1}};
   for (const Case& c : cases) {
+    if (acc_n <= 0) break;
     for (double noise : {0.0, 0.2}) {
       const Input in = makeInput(*c.surface, acc_n, noise, nt);
       for (int m = 0; m < 4; ++m) {
+        if (!selected(m)) continue;
         const crest::CurvatureField f = runMethod(m, in, nt);
         const crest::detail::FieldErrors e = crest::detail::compareWithExact(f, in.samples, c.margin);
         std::printf("%-10s %-9s %-5.1f | %6.4f / %6.4f | %6.4f / %6.4f | %6.4f / %6.4f | %6.4f / %6.4f | %d\n", c.name,
@@ -142,6 +159,7 @@ int main(int argc, char** argv) {
   row("bare kNN pass (k=20)", knn);
   row("PCA normals", pca);
   for (int m = 0; m < 4; ++m) {
+    if (!selected(m)) continue;
     int valid = 0;
     const Timing t = timeIt([&] { valid = runMethod(m, in, nt).countValid(); });
     row(std::string(kMethods[m]) + " estimator", t);
@@ -150,15 +168,19 @@ int main(int argc, char** argv) {
   }
   // Where the focal estimator spends its time (its progress marks: after the pointwise normals,
   // after building and applying the Laplacian, end of the Jacobian fits).
-  std::vector<std::pair<double, double>> marks;
-  const auto t0 = std::chrono::steady_clock::now();
-  crest::estimateFocalCurvature(big.points, in.graph, in.guess, {}, nt, [&](const char*, double f) {
-    marks.emplace_back(f, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  });
-  std::printf("focal breakdown (wall s):");
-  const char* names[] = {"", "normals", "laplacian", "jacobian"};
-  for (std::size_t k = 1; k < marks.size() && k < 4; ++k)
-    std::printf(" %s %.2f", names[k], marks[k].second - marks[k - 1].second);
-  std::printf("\n");
+  if (selected(2)) {
+    std::vector<std::pair<double, double>> marks;  // (wall, cpu) since the start
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
+    crest::estimateFocalCurvature(big.points, in.graph, in.guess, {}, nt, [&](const char*, double) {
+      marks.emplace_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+                         double(std::clock() - c0) / CLOCKS_PER_SEC);
+    });
+    std::printf("focal breakdown (wall s / cpu s):");
+    const char* names[] = {"", "normals", "laplacian", "jacobian"};
+    for (std::size_t k = 1; k < marks.size() && k < 4; ++k)
+      std::printf(" %s %.2f / %.2f", names[k], marks[k].first - marks[k - 1].first, marks[k].second - marks[k - 1].second);
+    std::printf("\n");
+  }
   return 0;
 }

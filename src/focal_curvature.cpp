@@ -1,6 +1,8 @@
 #include <crest/focal_curvature.h>
 
 #include "detail/focal_kernels.h"
+#include "detail/focal_laplacian.h"
+#include "detail/focal_reorder.h"
 
 #include <algorithm>
 #include <cmath>
@@ -79,18 +81,28 @@ Eigen::Matrix3Xf spectralLowpass(const Eigen::Matrix3Xf& points, const NeighborG
 
 }  // namespace
 
-CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, const NeighborGraph& graph,
-                                      const Eigen::Matrix3Xf& normal_guess, const FocalParams& params, int threads,
+CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& original_points, const NeighborGraph& original_graph,
+                                      const Eigen::Matrix3Xf& original_guess, const FocalParams& params, int threads,
                                       const ProgressCallback& progress) {
   params.validate();
-  const int n = graph.size();
-  if (input_points.cols() != n || normal_guess.cols() != n)
+  const int n = original_graph.size();
+  if (original_points.cols() != n || original_guess.cols() != n)
     throw std::invalid_argument("estimateFocalCurvature: points, graph and normals differ in size");
   const int nt = resolveThreads(threads);
   LaplacianParams lp = params.laplacian;
   lp.threads = nt;
 
   if (progress) progress("curvature", 0.0);
+  // Everything below runs on the problem relabelled in the graph's visit order (cache locality
+  // of the neighbour reads, see focal_reorder.h); the output is written back at the old labels.
+  const detail::VisitOrder vo = detail::visitOrder(original_graph);
+  NeighborGraph relabelled;
+  if (!vo.identity) relabelled = detail::relabelGraph(original_graph, vo, nt);
+  const NeighborGraph& graph = vo.identity ? original_graph : relabelled;
+  const Eigen::Matrix3Xf input_points = detail::gatherColumns(original_points, vo);
+  const Eigen::Matrix3Xf normal_guess = detail::gatherColumns(original_guess, vo);
+  auto label = [&](int i) { return vo.identity ? i : vo.order[i]; };
+
   // Normals on the raw points first: their fit residuals measure the noise (see FocalParams).
   bool presmooth = params.presmooth;
   Eigen::VectorXf residual;
@@ -100,7 +112,8 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
           ? pointwiseNormals(input_points, graph, normal_guess, params.normal_degree, nt, detect ? &residual : nullptr)
           : normal_guess;
   if (detect) {
-    if (detail::medianNoiseRatio(residual, graph.meanSpacing()) > params.noise_threshold) {
+    // meanSpacing() of the original graph: the same sum in the same order as before relabelling.
+    if (detail::medianNoiseRatio(residual, original_graph.meanSpacing()) > params.noise_threshold) {
       presmooth = true;
       lp.kernel_width = std::max(lp.kernel_width, params.noisy_kernel_width);
     }
@@ -117,8 +130,12 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
     // s and q from one application of the operator to [x y z nx ny nz]; the graph is widened
     // only if its neighbourhoods fall short of the kernel support (not on the 20-NN default).
     NeighborGraph wide;
-    const bool widen = laplacianNeedsWidening(graph, lp);
-    if (widen) wide = laplacianGraph(points, graph, lp);
+    const bool widen = laplacianNeedsWidening(original_graph, lp);
+    if (widen) {
+      // Built on the points at their old labels, then relabelled: the same kNN lists (ties
+      // included) as without relabelling.
+      wide = detail::relabelGraph(laplacianGraph(detail::scatterColumns(points, vo), original_graph, lp), vo, nt);
+    }
     const NeighborGraph& lg = widen ? wide : graph;
     Eigen::MatrixXd f(6, n);
     f.topRows(3) = points.cast<double>();
@@ -127,7 +144,10 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
       if (!f.col(i).allFinite()) f.col(i).setZero();  // invalid points have empty rows anyway
     Eigen::MatrixXd lf;
     Eigen::VectorXd area;
-    if (params.matrix_free) {
+    if (params.matrix_free && lp.weights == LaplacianParams::Weights::HeatKernel) {
+      const NeighborGraph extra = detail::missingReverseInOrder(lg, vo);
+      lf = detail::applyHeatKernelLaplacian(points, lg, extra, normals, f, lp, &area);
+    } else if (params.matrix_free) {
       lf = applyPointLaplacian(points, lg, normals, f, lp, &area);
     } else {
       const PointLaplacian L = buildPointLaplacian(points, lg, normals, lp);
@@ -160,12 +180,13 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
 #pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
   for (int pos = 0; pos < n; ++pos) {
     const int i = graph.visit(pos);
+    const int o = label(i);  // where the output goes
     if (!input_points.col(i).allFinite()) {
-      out.invalidate(i, EstimateQuality::NonFinitePoint);
+      out.invalidate(o, EstimateQuality::NonFinitePoint);
       continue;
     }
     if (!ok[i]) {
-      out.invalidate(i, normals.col(i).allFinite() ? EstimateQuality::TooFewNeighbors : EstimateQuality::NoNormal);
+      out.invalidate(o, normals.col(i).allFinite() ? EstimateQuality::TooFewNeighbors : EstimateQuality::NoNormal);
       continue;
     }
     const Eigen::Vector3d p = points.col(i).cast<double>();
@@ -199,7 +220,7 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
     double res2 = 0.0;
     const bool have[2] = {fit[0].count >= 3 && fit[0].solve(J[0], &res2), fit[1].count >= 3 && fit[1].solve(J[1])};
     if (!have[0] || !have[1]) {
-      out.invalidate(i, EstimateQuality::TooFewNeighbors);
+      out.invalidate(o, EstimateQuality::TooFewNeighbors);
       continue;
     }
     // Shape operator from the tangential blocks: W = k (I - E^T J), averaged over both sheets.
@@ -220,15 +241,15 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& input_points, cons
       emax = k[0] * k[0] * nrm.dot(J[0] * a_max);
       emin = k[1] * k[1] * nrm.dot(J[1] * a_min);
     }
-    out.normal.col(i) = nrm.cast<float>();
-    out.t_max.col(i) = tmax.cast<float>();
-    out.t_min.col(i) = tmin.cast<float>();
-    out.k_max[i] = static_cast<float>(k[0]);
-    out.k_min[i] = static_cast<float>(k[1]);
-    out.e_max[i] = static_cast<float>(emax);
-    out.e_min[i] = static_cast<float>(emin);
-    out.residual[i] = static_cast<float>(std::sqrt(res2 / fit[0].count));
-    out.quality[i] = static_cast<std::uint8_t>(EstimateQuality::Ok);
+    out.normal.col(o) = nrm.cast<float>();
+    out.t_max.col(o) = tmax.cast<float>();
+    out.t_min.col(o) = tmin.cast<float>();
+    out.k_max[o] = static_cast<float>(k[0]);
+    out.k_min[o] = static_cast<float>(k[1]);
+    out.e_max[o] = static_cast<float>(emax);
+    out.e_min[o] = static_cast<float>(emin);
+    out.residual[o] = static_cast<float>(std::sqrt(res2 / fit[0].count));
+    out.quality[o] = static_cast<std::uint8_t>(EstimateQuality::Ok);
   }
   if (progress) progress("curvature", 1.0);
   return out;

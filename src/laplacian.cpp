@@ -2,6 +2,8 @@
 // 2012). Spectra is included only here (private dependency).
 #include <crest/laplacian.h>
 
+#include "detail/focal_laplacian.h"
+
 #include <Eigen/Dense>
 #include <Eigen/SparseCholesky>
 #include <Spectra/SymEigsShiftSolver.h>
@@ -498,13 +500,21 @@ Eigen::MatrixXd applyPointLaplacian(const Eigen::Matrix3Xf& points, const Neighb
     if (area_out) *area_out = L.area;
     return (L.pointwise * f.transpose()).transpose();
   }
-  const Eigen::VectorXd area = pointAreas(points, graph, normals, params.area_neighbors, threads);
-  const Eigen::VectorXd t = kernelTimes(graph, area, params);
   // The rows of the symmetric closure: each point's own neighbours plus the points that have it
   // as a neighbour (a tenth more on a kNN graph), without building symmetrized(). Measured
   // (clean ellipsoid, 20k, focal): the graph's own rows alone give the same k rel L2 (0.0255)
   // but twice the max-norm error of k_max (0.17 vs 0.08).
-  const NeighborGraph extra = graph.missingReverse();
+  return detail::applyHeatKernelLaplacian(points, graph, graph.missingReverse(), normals, f, params, area_out);
+}
+
+Eigen::MatrixXd detail::applyHeatKernelLaplacian(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                                 const NeighborGraph& extra, const Eigen::Matrix3Xf& normals,
+                                                 const Eigen::MatrixXd& f, const LaplacianParams& params,
+                                                 Eigen::VectorXd* area_out) {
+  const int n = graph.size();
+  const int threads = resolveThreads(params.threads);
+  const Eigen::VectorXd area = pointAreas(points, graph, normals, params.area_neighbors, threads);
+  const Eigen::VectorXd t = kernelTimes(graph, area, params);
   const int m = static_cast<int>(f.rows());
   Eigen::MatrixXd out = Eigen::MatrixXd::Zero(m, n);
 #pragma omp parallel num_threads(threads)
