@@ -269,7 +269,7 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
     }
     for (std::size_t l = 0; l < polylines.size(); ++l) rep.lines_significant += significant[l];
   }
-  std::vector<char> keep(m, 0), strong(m, 0), global(m, 0), region_strong(m, 0);
+  std::vector<char> keep(m, 0), strong(m, 0), global(m, 0);
   const CrestThresholdMode mode = params.threshold_mode;
   if (mode == CrestThresholdMode::Auto) {
     // The knee of the sorted saliency of the surface points (not of the crest points: on a
@@ -298,40 +298,57 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
     if (mode == CrestThresholdMode::T2) rep.threshold_T2 = params.threshold_value;
     if (mode == CrestThresholdMode::Length) rep.threshold_length = params.threshold_value;
   }
-  // Regional re-extraction: inside the sphere, the top fraction by |k| is strong, the weak
-  // fraction of that threshold keeps; merged with the global masks.
-  if (params.region_radius > 0.0f) {
-    std::vector<int> inside;
-    std::vector<float> curv;
-    const float r2 = params.region_radius * params.region_radius;
-    for (int i = 0; i < m; ++i)
-      if ((cp.position.col(i) - params.region_center).squaredNorm() <= r2) {
-        inside.push_back(i);
-        curv.push_back(std::abs(cp.k[i]));
-      }
-    const double Tr = quantile(curv, 1.0 - params.region_top_fraction);
-    rep.region_threshold = std::isfinite(Tr) ? Tr : 0.0;
-    for (const int i : inside) {
-      const float a = std::abs(cp.k[i]);
-      strong[i] |= a >= Tr;
-      region_strong[i] = a >= Tr;
-      keep[i] |= a >= params.weak_fraction * Tr;
-    }
-  }
   // Pieces of kept vertices touching a strong vertex; pieces made only of hysteresis survivors
   // must also be long enough (whole lines passing a user threshold are kept as they are).
   const double h = m > 0 ? quantile(std::vector<float>(cp.spacing.data(), cp.spacing.data() + m), 0.5) : 0.0;
   std::vector<std::pair<std::vector<int>, bool>> kept;
-  // Pieces of insignificant lines survive only through the region's own (user-asked) threshold.
-  for (std::size_t l = 0; l < polylines.size(); ++l)
+  for (std::size_t l = 0; l < polylines.size(); ++l) {
+    if (!significant[l]) continue;
     for (auto& piece : keptPieces(polylines[l], keep)) {
       const auto& v = piece.first;
-      const std::vector<char>& need = significant[l] ? strong : region_strong;
-      if (!std::any_of(v.begin(), v.end(), [&](int i) { return need[i] != 0; })) continue;
+      if (!std::any_of(v.begin(), v.end(), [&](int i) { return strong[i] != 0; })) continue;
       const bool user_kept = std::any_of(v.begin(), v.end(), [&](int i) { return global[i] != 0; });
       if (!user_kept && measure(cp, v, piece.second).length < params.min_line_length * h) continue;
       kept.push_back(std::move(piece));
     }
+  }
+  // Regional re-extraction: inside the sphere, the crest points in the top fraction by |k| (of
+  // the crest points inside) are strong and those above the weak fraction of that threshold
+  // keep (also on lines the significance test dropped: the user asked for this region). The
+  // regional pieces are merged with the global ones along each polyline: a regional run that
+  // continues a global piece becomes one line with it (no duplicate vertices at the border),
+  // and outside the sphere the result is the global one (regional hysteresis stops at the
+  // border, as does the global weak band: it may not grow lines out of the region).
+  if (params.region_radius > 0.0f) {
+    std::vector<char> inside(m, 0), region_strong(m, 0), candidate(m, 0), global_kept(m, 0);
+    std::vector<float> curv;
+    const float r2 = params.region_radius * params.region_radius;
+    for (int i = 0; i < m; ++i)
+      if ((cp.position.col(i) - params.region_center).squaredNorm() <= r2) {
+        inside[i] = 1;
+        curv.push_back(std::abs(cp.k[i]));
+      }
+    const double Tr = quantile(curv, 1.0 - params.region_top_fraction);
+    rep.region_threshold = std::isfinite(Tr) ? Tr : 0.0;
+    for (const auto& piece : kept)
+      for (const int v : piece.first) global_kept[v] = 1;
+    for (int i = 0; i < m; ++i) {
+      const float a = std::abs(cp.k[i]);
+      region_strong[i] = inside[i] && a >= Tr;
+      candidate[i] = global_kept[i] || (inside[i] && a >= params.weak_fraction * Tr);
+    }
+    kept.clear();
+    for (std::size_t l = 0; l < polylines.size(); ++l)
+      for (auto& piece : keptPieces(polylines[l], candidate)) {
+        const auto& v = piece.first;
+        const bool has_global = std::any_of(v.begin(), v.end(), [&](int i) { return global_kept[i] != 0; });
+        if (!has_global) {
+          if (!std::any_of(v.begin(), v.end(), [&](int i) { return region_strong[i] != 0; })) continue;
+          if (measure(cp, v, piece.second).length < params.min_line_length * h) continue;
+        }
+        kept.push_back(std::move(piece));
+      }
+  }
 
   // ---- assemble the output with the kept vertices only
   int nv = 0;

@@ -252,6 +252,73 @@ TEST(CliExtract, ThresholdModesRegionAndThreadsDeterminism) {
   EXPECT_GE(jsonNumber(jr, "lines"), 1.0);
 }
 
+// --region through the CLI, on estimated (jet) fields: z = 0.5 g(x + 0.79) + 0.008 g(x - 0.81),
+// g(s) = exp(-s^2 / (2 0.25^2)), on a 161 x 161 grid over [-2, 2]^2 (spacing 0.025). The weak
+// ridge x = 0.81 (exact k = 0.008 / 0.25^2 = 0.128) is below the automatic threshold; the sphere
+// (0.81, 0, 0.008), radius 0.6, recovers its chord |y| <= 0.6 and nothing else changes.
+TEST(CliExtract, RegionRecoversTheWeakRidgeInsideTheSphereOnly) {
+  const double A1 = 0.5, x1 = -0.79, A2 = 0.008, x2 = 0.81, w = 0.25, L = 2.0, zw = A2;
+  const int n = 161;
+  const double h = 2 * L / (n - 1);
+  std::ostringstream xyz;
+  xyz.precision(9);
+  for (int r = 0; r < n; ++r)
+    for (int c = 0; c < n; ++c) {
+      const double x = -L + 2 * L * c / (n - 1), y = -L + 2 * L * r / (n - 1);
+      const double z = A1 * std::exp(-(x - x1) * (x - x1) / (2 * w * w)) + A2 * std::exp(-(x - x2) * (x - x2) / (2 * w * w));
+      xyz << x << ' ' << y << ' ' << z << '\n';
+    }
+  const std::string in = tmpPath("extract_two_ridges.xyz"), g = tmpPath("extract_two_ridges_global.ply"),
+                    rg = tmpPath("extract_two_ridges_region.ply"), rep = tmpPath("extract_two_ridges_region.json");
+  writeFile(in, xyz.str());
+  ASSERT_EQ(runCrest("extract " + in + " -o " + g + " --ascii -q").code, 0);
+  const auto r = runCrest("extract " + in + " -o " + rg + " --ascii -q --region 0.81,0,0.008,0.6 --report " + rep);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const LinesPly pg = readLinesPly(g), pr = readLinesPly(rg);
+  // Vertices without their line index (the new line shifts the numbering of the others).
+  auto rows = [](const LinesPly& p) {
+    std::vector<std::vector<double>> v;
+    for (auto row : p.vertices) {
+      row.erase(row.begin() + 4);
+      v.push_back(row);
+    }
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  const auto vg = rows(pg), vr = rows(pr);
+  ASSERT_FALSE(vg.empty());
+  for (const auto& v : vg) EXPECT_GT(std::abs(v[0] - x2), 0.1) << "the weak ridge passes the global threshold";
+  EXPECT_TRUE(std::includes(vr.begin(), vr.end(), vg.begin(), vg.end())) << "a global vertex is gone";
+  std::vector<double> ys;
+  for (const auto& v : vr) {
+    if (std::binary_search(vg.begin(), vg.end(), v)) continue;
+    EXPECT_LE(std::sqrt((v[0] - x2) * (v[0] - x2) + v[1] * v[1] + (v[2] - zw) * (v[2] - zw)), 0.6) << "outside the sphere";
+    EXPECT_LT(std::abs(v[0] - x2), 0.1 * h) << "off the weak ridge";
+    EXPECT_EQ(v[3], 0.0) << "a ridge";
+    ys.push_back(v[1]);
+  }
+  // Recall of the ridge's chord inside the sphere at half a spacing.
+  std::sort(ys.begin(), ys.end());
+  int hit = 0, total = 0;
+  for (double y = -0.6 + h; y <= 0.6 - h; y += h / 4, ++total) {
+    const auto it = std::lower_bound(ys.begin(), ys.end(), y - 0.5 * h);
+    hit += it != ys.end() && *it <= y + 0.5 * h;
+  }
+  EXPECT_GE(double(hit) / std::max(1, total), 0.99);
+  // One line more, and the regional threshold is the weak ridge's |k| (the top 30 % of the crest
+  // points inside are its points).
+  auto lineCount = [](const LinesPly& p) {
+    double m = -1;
+    for (const auto& v : p.vertices) m = std::max(m, v[4]);
+    return m + 1;
+  };
+  EXPECT_EQ(lineCount(pr), lineCount(pg) + 1);
+  const std::string j = slurp(rep);
+  EXPECT_NEAR(jsonNumber(j, "region_threshold"), 0.128, 0.03 * 0.128);
+  EXPECT_NEAR(jsonNumber(j, "region_radius"), 0.6, 1e-6);
+  EXPECT_NEAR(jsonNumber(j, "region_top_fraction"), 0.3, 1e-6);
+}
+
 // A neighbourhood too small for the fit leaves most points NaN: exit 0, but a warning says why.
 TEST(CliExtract, WarnsWhenMostPointsCannotBeEstimated) {
   const std::string out = tmpPath("extract_small_k.ply");

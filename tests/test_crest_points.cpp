@@ -7,8 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 namespace {
 
@@ -210,6 +213,219 @@ TEST(CrestPointsExact, GaussianRidgeAndItsTwoValleys) {
   }
   EXPECT_EQ(rl, 1);
   EXPECT_EQ(vl, 2);
+}
+
+}  // namespace
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Regional re-extraction (issue 5, item 4) on exact fields.
+//
+// z = A1 g(x - x1) + A2 g(x - x2), g(s) = exp(-s^2 / (2 w^2)): two straight Gaussian ridges along
+// y, a strong one (A1) and a weak one (A2). Cross-section curvature kappa(x) = -f'' / (1 + f'^2)^1.5;
+// k_max = max(kappa, 0), k_min = min(kappa, 0). The ridges sit at the maxima of kappa (found by
+// bisection on kappa', within 1e-12 of x1, x2 here since the tails barely overlap).
+struct TwoRidges {
+  double A1, x1, A2, x2, w;
+  double f(double x) const { return A1 * g(x - x1) + A2 * g(x - x2); }
+  double g(double s) const { return std::exp(-s * s / (2 * w * w)); }
+  double f1(double x) const { return A1 * (-(x - x1) / (w * w)) * g(x - x1) + A2 * (-(x - x2) / (w * w)) * g(x - x2); }
+  double f2(double x) const {
+    auto d2 = [&](double s) { return (s * s / (w * w) - 1.0) / (w * w) * g(s); };
+    return A1 * d2(x - x1) + A2 * d2(x - x2);
+  }
+  double kappa(double x) const { return -f2(x) / std::pow(1 + f1(x) * f1(x), 1.5); }
+  crest_test::Implicit implicit() const {
+    crest_test::Implicit s;
+    const TwoRidges r = *this;
+    s.F = [r](const Eigen::Vector3d& p) { return p.z() - r.f(p.x()); };
+    s.grad = [r](const Eigen::Vector3d& p) { return Eigen::Vector3d(-r.f1(p.x()), 0.0, 1.0); };
+    s.hess = [r](const Eigen::Vector3d& p) {
+      Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+      H(0, 0) = -r.f2(p.x());
+      return H;
+    };
+    return s;
+  }
+  /// Extremum of kappa in [lo, hi] (a single sign change of kappa' there).
+  double extremum(double lo, double hi) const {
+    auto dk = [&](double x) { return (kappa(x + 1e-6) - kappa(x - 1e-6)) / 2e-6; };
+    for (int i = 0; i < 200; ++i) {
+      const double mid = 0.5 * (lo + hi);
+      (dk(lo) * dk(mid) <= 0 ? hi : lo) = mid;
+    }
+    return 0.5 * (lo + hi);
+  }
+};
+
+struct RidgeCase {
+  TwoRidges r{0.5, -0.79, 0.008, 0.81, 0.25};
+  double L = 2.0;
+  int n = 201;
+  Eigen::Matrix3Xf pts;
+  crest::NeighborGraph graph;
+  crest::CurvatureField field;
+  RidgeCase() {
+    const crest_test::Implicit s = r.implicit();
+    pts = crest_test::heightGrid(s, L, n);
+    graph = crest_test::gridGraph(pts, n, n, false);
+    field = crest_test::exactField(s, pts);
+  }
+};
+
+const RidgeCase& ridgeCase() {
+  static const RidgeCase c;
+  return c;
+}
+
+// Output vertex positions of a result, for set comparisons.
+std::vector<std::array<float, 3>> vertexSet(const crest::CrestLines& cl) {
+  std::vector<std::array<float, 3>> v;
+  for (int i = 0; i < cl.vertices.cols(); ++i) v.push_back({cl.vertices(0, i), cl.vertices(1, i), cl.vertices(2, i)});
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// Each line as its vertex positions in order, sorted: equal sets mean equal lines.
+std::vector<std::vector<std::array<float, 3>>> lineSet(const crest::CrestLines& cl) {
+  std::vector<std::vector<std::array<float, 3>>> out;
+  for (const auto& l : cl.lines) {
+    out.emplace_back();
+    for (const int v : l.vertices) out.back().push_back({cl.vertices(0, v), cl.vertices(1, v), cl.vertices(2, v)});
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+// Fraction of the straight crest line x = x0, z = z0, |y| <= y_max (sampled every `step`) within
+// `tol` of a vertex or segment point of `cl`.
+double lineRecall(const crest::CrestLines& cl, double x0, double z0, double y_max, double tol) {
+  std::vector<Eigen::Vector3f> res;
+  for (const auto& l : cl.lines)
+    for (std::size_t i = 0; i + 1 < l.vertices.size(); ++i) {
+      const Eigen::Vector3f a = cl.vertices.col(l.vertices[i]), b = cl.vertices.col(l.vertices[i + 1]);
+      for (int k = 0; k <= 8; ++k) res.push_back(a + (b - a) * (k / 8.0f));
+    }
+  int n = 0, hit = 0;
+  for (double y = -y_max; y <= y_max; y += tol / 4, ++n) {
+    const Eigen::Vector3f q{float(x0), float(y), float(z0)};
+    hit += std::any_of(res.begin(), res.end(), [&](const Eigen::Vector3f& r) { return (r - q).norm() <= tol; });
+  }
+  return n ? double(hit) / n : 0.0;
+}
+
+// (1 - f) quantile of |k| over the crest points inside the sphere, the way the issue defines the
+// regional threshold (top fraction f by curvature), computed here from the crest points alone.
+double regionQuantile(const crest::CrestPoints& cp, const Eigen::Vector3f& c, float r, double f) {
+  std::vector<float> a;
+  for (int i = 0; i < cp.size(); ++i)
+    if ((cp.position.col(i) - c).norm() <= r) a.push_back(std::abs(cp.k[i]));
+  std::sort(a.begin(), a.end());
+  return a[static_cast<std::size_t>(std::floor((1.0 - f) * (a.size() - 1)))];
+}
+
+// The strong ridge (A1 = 0.5, kappa 8) and its two valleys pass the automatic threshold; the weak
+// ridge (A2 = 0.008, kappa 0.128, its saliency within the global weak band [0.8 T, T)) does not.
+// A region sphere of radius 0.6 around the weak ridge recovers exactly its part inside the
+// sphere: outside the sphere the result is the global one, vertex for vertex.
+TEST(CrestRegion, SphereRecoversTheWeakRidgeAndNothingElse) {
+  const RidgeCase& c = ridgeCase();
+  const double xw = c.r.extremum(0.6, 1.0), kw = c.r.kappa(xw), zw = c.r.f(xw);
+  const double h = 2 * c.L / (c.n - 1);
+  EXPECT_NEAR(kw, 0.008 / (0.25 * 0.25), 1e-6);  // a Gaussian top: kappa = A / w^2
+  CrestLineParams none;
+  none.threshold_mode = crest::CrestThresholdMode::None;
+  const crest::CrestLines all = crest::extractCrestLines(c.pts, c.graph, c.field, none);
+  const crest::CrestLines g = crest::extractCrestLines(c.pts, c.graph, c.field);
+  printLines("two ridges none", all);
+  printLines("two ridges auto", g);
+  // The global threshold drops the weak ridge, which lies in the hysteresis band.
+  ASSERT_EQ(g.size(), 3);
+  EXPECT_LT(lineRecall(g, xw, zw, 1.5, h), 0.01);
+  const crest::CrestLine* weak = nullptr;
+  for (const auto& l : all.lines)
+    if (std::abs(all.vertices(0, l.vertices[l.vertices.size() / 2]) - xw) < 1e-3) weak = &l;
+  ASSERT_NE(weak, nullptr);
+  EXPECT_LT(weak->saliency, g.report.saliency_threshold);
+  EXPECT_GE(weak->saliency, 0.8 * g.report.saliency_threshold);
+
+  CrestLineParams pr;
+  const Eigen::Vector3f centre(float(xw), 0.0f, float(zw));
+  pr.region_center = centre;
+  pr.region_radius = 0.6f;
+  const crest::CrestLines rg = crest::extractCrestLines(c.pts, c.graph, c.field, pr);
+  printLines("two ridges region", rg);
+  // Regional threshold: the 70 % quantile of |k| over the crest points inside. The weak ridge
+  // holds more than 30 % of them (the rest: its outer valley, |k| 0.057), so it is the ridge's
+  // k as interpolated between the grid nodes h/2 either side: kappa(x_w + h/2).
+  const crest::CrestPoints cp = crest::findCrestPoints(c.pts, c.graph.symmetrized(), c.field);
+  EXPECT_NEAR(rg.report.region_threshold, regionQuantile(cp, centre, 0.6f, 0.3), 1e-6);
+  EXPECT_NEAR(rg.report.region_threshold, c.r.kappa(xw + h / 2), 1e-3 * kw);
+  // One new line: the weak ridge inside the sphere (|y| <= 0.6, the sphere's chord), complete.
+  ASSERT_EQ(rg.size(), g.size() + 1);
+  EXPECT_GE(lineRecall(rg, xw, zw, 0.6 - h, 0.5 * h), 0.99);
+  // Outside the sphere nothing changed; every global vertex is still there (no global line
+  // was cut or duplicated) and every new vertex is on the weak ridge, inside the sphere.
+  const auto vg = vertexSet(g), vr = vertexSet(rg);
+  EXPECT_TRUE(std::includes(vr.begin(), vr.end(), vg.begin(), vg.end()));
+  EXPECT_EQ(std::adjacent_find(vr.begin(), vr.end()), vr.end()) << "duplicate vertices";
+  int fresh = 0;
+  for (const auto& v : vr) {
+    if (std::binary_search(vg.begin(), vg.end(), v)) continue;
+    ++fresh;
+    const Eigen::Vector3f x(v[0], v[1], v[2]);
+    EXPECT_LE((x - centre).norm(), 0.6f) << "regional vertex outside the sphere at y " << v[1];
+    EXPECT_LT(std::abs(x.x() - xw), 1e-4) << "regional vertex off the weak ridge";
+  }
+  EXPECT_GE(fresh, int(2 * (0.6 - h) / h));
+  // The global lines are all there unchanged (same vertices in the same order).
+  const auto lg = lineSet(g), lr = lineSet(rg);
+  EXPECT_TRUE(std::includes(lr.begin(), lr.end(), lg.begin(), lg.end()));
+}
+
+// The top fraction is a rank among the crest points inside the sphere: 0.7 reaches past the
+// ridge's share into the weak outer valley (exact kappa -0.057 at x = 1.243), which is then
+// recovered too; a sphere on the strong ridge (whose top 30 % are its own points, kappa 8)
+// changes nothing: lines kept both globally and regionally stay one line each.
+TEST(CrestRegion, TopFractionIsARankAndKeptLinesStayWhole) {
+  const RidgeCase& c = ridgeCase();
+  const double xw = c.r.extremum(0.6, 1.0), zw = c.r.f(xw);
+  const double xv = c.r.extremum(1.05, 1.6), kv = c.r.kappa(xv);
+  const double h = 2 * c.L / (c.n - 1);
+  const Eigen::Vector3f centre(float(xw), 0.0f, float(zw));
+  const crest::CrestPoints cp = crest::findCrestPoints(c.pts, c.graph.symmetrized(), c.field);
+  CrestLineParams pr;
+  pr.region_center = centre;
+  pr.region_radius = 0.6f;
+  pr.region_top_fraction = 0.7f;
+  const crest::CrestLines g = crest::extractCrestLines(c.pts, c.graph, c.field);
+  const crest::CrestLines rg = crest::extractCrestLines(c.pts, c.graph, c.field, pr);
+  printLines("two ridges region top 0.7", rg);
+  std::printf("weak valley x %.6f kappa %.6f, region threshold %.6f\n", xv, kv, rg.report.region_threshold);
+  EXPECT_NEAR(rg.report.region_threshold, regionQuantile(cp, centre, 0.6f, 0.7), 1e-6);
+  EXPECT_NEAR(rg.report.region_threshold, std::abs(kv), 0.01 * std::abs(kv));
+  ASSERT_EQ(rg.size(), g.size() + 2);
+  const double yv = std::sqrt(0.36 - (xv - xw) * (xv - xw) - (c.r.f(xv) - zw) * (c.r.f(xv) - zw));
+  EXPECT_GE(lineRecall(rg, xw, zw, 0.6 - h, 0.5 * h), 0.99);
+  EXPECT_GE(lineRecall(rg, xv, c.r.f(xv), yv - h, 0.5 * h), 0.99);
+  const auto vg = vertexSet(g), vr = vertexSet(rg);
+  EXPECT_TRUE(std::includes(vr.begin(), vr.end(), vg.begin(), vg.end()));
+  for (const auto& v : vr)
+    if (!std::binary_search(vg.begin(), vg.end(), v)) {
+      const Eigen::Vector3f x(v[0], v[1], v[2]);
+      EXPECT_LE((x - centre).norm(), 0.6f);
+      EXPECT_LT(std::min(std::abs(x.x() - xw), std::abs(x.x() - xv)), 1e-3);
+    }
+
+  // Sphere on the strong ridge: the result is the global one, line for line.
+  const double xs = c.r.extremum(-1.0, -0.6);
+  pr.region_center = Eigen::Vector3f(float(xs), 0.0f, float(c.r.f(xs)));
+  pr.region_top_fraction = 0.3f;
+  const crest::CrestLines rs = crest::extractCrestLines(c.pts, c.graph, c.field, pr);
+  EXPECT_NEAR(rs.report.region_threshold, c.r.kappa(xs + h / 2), 1e-4 * c.r.kappa(xs));
+  ASSERT_EQ(rs.size(), g.size());
+  EXPECT_EQ(lineSet(rs), lineSet(g));
 }
 
 }  // namespace
