@@ -175,6 +175,20 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& original_points, c
     kmin[i] = 0.5 * (sv[i] - root);
   }
 
+  // Focal points relative to their points: f - p = -n / k (|k| floored: a flat point's focal
+  // point is at infinity, but its neighbours' differences stay finite in double). Once per
+  // point (the fits below read each about 20 times).
+  Eigen::Matrix3Xd focal[2] = {Eigen::Matrix3Xd::Zero(3, n), Eigen::Matrix3Xd::Zero(3, n)};
+#pragma omp parallel for schedule(static) num_threads(nt)
+  for (int i = 0; i < n; ++i) {
+    if (!ok[i]) continue;
+    const Eigen::Vector3d nn = normals.col(i).cast<double>();
+    const double k[2] = {kmax[i], kmin[i]};
+    for (int sfc = 0; sfc < 2; ++sfc) {
+      const double kf = std::abs(k[sfc]) > 1e-12 ? k[sfc] : (k[sfc] < 0 ? -1e-12 : 1e-12);
+      focal[sfc].col(i) = -nn / kf;
+    }
+  }
   const int jn = params.jacobian_neighbors;
   const bool area_element = params.derivative == FocalParams::Derivative::AreaElement;
 #pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
@@ -194,26 +208,19 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& original_points, c
     Eigen::Vector3d e1, e2;
     detail::tangentBasis(nrm, e1, e2);
     const double k[2] = {kmax[i], kmin[i]};
-    // Focal points relative to p: f - p = -n / k (|k| floored: a flat point's focal point is
-    // at infinity, but its neighbours' differences stay finite in double).
-    auto focal = [](const Eigen::Vector3d& nn, double kk) {
-      const double kf = std::abs(kk) > 1e-12 ? kk : (kk < 0 ? -1e-12 : 1e-12);
-      return Eigen::Vector3d(-nn / kf);
-    };
     detail::LinearFit2<3> fit[2];
     const int deg = jn > 0 ? std::min(jn, graph.degree(i)) : graph.degree(i);
     const int* nb = graph.begin(i);
-    const Eigen::Vector3d fi[2] = {focal(nrm, k[0]), focal(nrm, k[1])};
+    const Eigen::Vector3d fi[2] = {focal[0].col(i), focal[1].col(i)};
     for (int a = 0; a < deg; ++a) {
       const int j = nb[a];
       if (!ok[j]) continue;
       const Eigen::Vector3d d = points.col(j).cast<double>() - p;
       const Eigen::Vector2d x(d.dot(e1), d.dot(e2));
-      const Eigen::Vector3d nj = normals.col(j).cast<double>();
       const double kj[2] = {kmax[j], kmin[j]};
       for (int sfc = 0; sfc < 2; ++sfc) {
         if ((kj[sfc] > 0) != (k[sfc] > 0)) continue;  // other sheet of the focal surface
-        fit[sfc].add(x, d + focal(nj, kj[sfc]) - fi[sfc]);
+        fit[sfc].add(x, d + focal[sfc].col(j) - fi[sfc]);
       }
     }
     Eigen::Matrix<double, 3, 2> J[2];

@@ -76,8 +76,20 @@ bool jetNormalFixed(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, co
   using Mat = Eigen::Matrix<double, terms, terms>;
   using Vec = Eigen::Matrix<double, terms, 1>;
   if (count < terms + 1) return false;
+  // The neighbour offsets, read once for both passes (on the stack for the usual sizes).
+  constexpr int kStack = 64;
+  Eigen::Vector3d stack[kStack];
+  std::vector<Eigen::Vector3d> heap;
+  Eigen::Vector3d* off = stack;
+  if (count > kStack) {
+    heap.resize(count);
+    off = heap.data();
+  }
   double r2 = 0.0;
-  for (int a = 0; a < count; ++a) r2 = std::max(r2, (points.col(nb[a]).cast<double>() - p).squaredNorm());
+  for (int a = 0; a < count; ++a) {
+    off[a] = points.col(nb[a]).cast<double>() - p;
+    r2 = std::max(r2, off[a].squaredNorm());
+  }
   if (!(r2 > 0.0)) return false;
   const double inv_r = 1.0 / std::sqrt(r2);
   Eigen::Vector3d n = guess;
@@ -89,7 +101,7 @@ bool jetNormalFixed(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, co
     Vec row;
     double zz = 0.0;
     for (int a = 0; a < count; ++a) {
-      const Eigen::Vector3d d = (points.col(nb[a]).cast<double>() - p) * inv_r;
+      const Eigen::Vector3d d = off[a] * inv_r;
       const double x = d.dot(e1), y = d.dot(e2), z = d.dot(n);
       double xp[5] = {1, x, 0, 0, 0}, yp[5] = {1, y, 0, 0, 0};
       for (int k = 2; k <= Degree; ++k) {
@@ -99,10 +111,18 @@ bool jetNormalFixed(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, co
       int t = 0;
       for (int k = 0; k <= Degree; ++k)  // monomials x^(k-j) y^j by total degree: 1, x, y, x^2, ...
         for (int j = 0; j <= k; ++j) row[t++] = xp[k - j] * yp[j];
-      ata.noalias() += row * row.transpose();  // fixed size: unrolled (rankUpdate was slower)
+      // Lower triangle of row row^T only (mirrored after the loop; products commute, so this
+      // is the full outer product to the bit), and row[0] = 1 needs no product.
+      ata(0, 0) += 1.0;
+      for (int r = 1; r < terms; ++r) {
+        ata(r, 0) += row[r];
+        for (int c = 1; c <= r; ++c) ata(r, c) += row[r] * row[c];
+      }
       atb.noalias() += z * row;
       zz += z * z;
     }
+    for (int r = 1; r < terms; ++r)
+      for (int c = 0; c < r; ++c) ata(c, r) = ata(r, c);
     // p itself is a sample too (z = 0 at the origin).
     ata(0, 0) += 1.0;
     const Eigen::LDLT<Mat> ldlt(ata);
