@@ -152,6 +152,8 @@ std::vector<Column> curvatureColumns(const CurvatureField& f) {
   c.push_back(Column::floats("e_min", vec(f.e_min)));
   c.push_back(Column::uchars("quality", f.quality));
   c.push_back(Column::floats("residual", vec(f.residual)));
+  c.push_back(Column::floats("sigma_k_max", vec(f.sigma_k_max)));
+  c.push_back(Column::floats("sigma_k_min", vec(f.sigma_k_min)));
   return c;
 }
 
@@ -202,8 +204,10 @@ const Register kCurvature(Command{
     "INPUT -o OUT [options]",
     "Writes, per input point and in input order, the float properties\n"
     "  x y z nx ny nz k_max k_min tmax_x tmax_y tmax_z tmin_x tmin_y tmin_z e_max e_min\n"
-    "then quality (uchar, 0 = ok) and residual; in .pcd the normals are normal_x normal_y\n"
-    "normal_z (PCL's names). Points that cannot be estimated hold NaN.\n"
+    "then quality (uchar, 0 = ok), residual, and sigma_k_max sigma_k_min (the predicted\n"
+    "standard deviation of k_max, k_min from the fit's covariance: jet only, NaN for tensor\n"
+    "and focal); in .pcd the normals are normal_x normal_y normal_z (PCL's names).\n"
+    "Points that cannot be estimated hold NaN.\n"
     "Outward normals, convex positive (a sphere of radius R has k = +1/R), k_max >= k_min,\n"
     "t_max x t_min = n, e_max = dk_max/ds along t_max (flips with t).",
     curvatureOptions(),

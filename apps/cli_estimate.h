@@ -30,7 +30,8 @@ CurvatureResult estimateCurvature(const std::string& path, const SurfaceData& s,
                                   ProgressBar& bar, StageTimes& times, bool quiet);
 
 /// The per-point columns after x y z, in this order: nx ny nz k_max k_min tmax_x tmax_y tmax_z
-/// tmin_x tmin_y tmin_z e_max e_min (float), quality (uchar, 0 = ok), residual (float).
+/// tmin_x tmin_y tmin_z e_max e_min (float), quality (uchar, 0 = ok), residual, sigma_k_max,
+/// sigma_k_min (float; NaN where the estimator has no fit covariance).
 std::vector<Column> curvatureColumns(const CurvatureField& f);
 
 /// nx ny nz columns of a 3 x N normal matrix.

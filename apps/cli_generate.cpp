@@ -22,6 +22,8 @@ std::vector<Column> exactColumns(const SurfaceSamples& s) {
   f.e_max = s.e_max;
   f.e_min = s.e_min;
   f.residual.setZero();
+  f.sigma_k_max.setZero();  // exact
+  f.sigma_k_min.setZero();
   std::vector<Column> c = curvatureColumns(f);
   c.push_back(Column::uchars("outlier", s.outlier));
   c.push_back(Column::uchars("umbilic", s.umbilic));
@@ -135,7 +137,7 @@ std::vector<Option> generateOptions() {
       {"seed", 0, "S", std::to_string(d.seed), "random seed: same seed, same file"},
       {"noise", 0, "F", Args::fmt(d.noise), "Gaussian noise along the normal, sigma = F x mean spacing"},
       {"outliers", 0, "F", Args::fmt(d.outlier_fraction), "fraction of samples replaced by uniform outliers in the\nbounding box grown by 10%"},
-      {"fields", 0, "all|points", "all", "all: the exact fields under the names 'crest curvature' writes\n(nx ny nz k_max k_min tmax_* tmin_* e_max e_min quality residual;\n.pcd: normal_x normal_y normal_z) + outlier umbilic boundary_distance\n(scenes: normals only); points: x y z"},
+      {"fields", 0, "all|points", "all", "all: the exact fields under the names 'crest curvature' writes\n(nx ny nz k_max k_min tmax_* tmin_* e_max e_min quality residual\nsigma_k_max sigma_k_min;\n.pcd: normal_x normal_y normal_z) + outlier umbilic boundary_distance\n(scenes: normals only); points: x y z"},
       {"mesh", 0, "RES", "0 (off)", "write a triangle mesh on a RES x RES/2 parameter grid instead\nof samples (an STL repeats each vertex per face: a soup)"},
       {"image", 0, "WxH", "200x150", "depth_scene: image size in pixels"},
       {"ascii", 0, "", "", "ascii PLY instead of binary little endian"},

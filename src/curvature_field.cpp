@@ -31,6 +31,8 @@ void CurvatureField::resize(int n, EstimateQuality fill) {
   e_max.setConstant(n, nan);
   e_min.setConstant(n, nan);
   residual.setConstant(n, nan);
+  sigma_k_max.setConstant(n, nan);
+  sigma_k_min.setConstant(n, nan);
   quality.assign(n, static_cast<std::uint8_t>(fill));
 }
 
@@ -39,7 +41,7 @@ void CurvatureField::invalidate(int i, EstimateQuality q) {
   normal.col(i).setConstant(nan);
   t_max.col(i).setConstant(nan);
   t_min.col(i).setConstant(nan);
-  k_max[i] = k_min[i] = e_max[i] = e_min[i] = residual[i] = nan;
+  k_max[i] = k_min[i] = e_max[i] = e_min[i] = residual[i] = sigma_k_max[i] = sigma_k_min[i] = nan;
   quality[i] = static_cast<std::uint8_t>(q);
 }
 

@@ -85,7 +85,11 @@ JetFit toJetFit(const JetCore& jc) {
   out.residual = static_cast<float>(jc.fit.scale * jc.h);
   out.inliers = jc.fit.inliers;
   out.radius = static_cast<float>(jc.h);
-  if (jc.quality == EstimateQuality::Ok) detail::principalFromMonge(jc.monge, out);
+  if (jc.quality == EstimateQuality::Ok) {
+    detail::principalFromMonge(jc.monge, out);
+    out.sigma_k_max = static_cast<float>(detail::curvatureSigmaAlong(jc, out.t_max.cast<double>()));
+    out.sigma_k_min = static_cast<float>(detail::curvatureSigmaAlong(jc, out.t_min.cast<double>()));
+  }
   return out;
 }
 
@@ -257,6 +261,8 @@ void storeFit(CurvatureField& field, int i, const JetCore& jc) {
   field.e_max[i] = f.e_max;
   field.e_min[i] = f.e_min;
   field.residual[i] = f.residual;
+  field.sigma_k_max[i] = f.sigma_k_max;
+  field.sigma_k_min[i] = f.sigma_k_min;
   field.quality[i] = static_cast<std::uint8_t>(EstimateQuality::Ok);
 }
 
@@ -288,7 +294,7 @@ detail::JetCore circleCorrected(JetWorkspace& ws, Eigen::VectorXd& z0, int n, co
       ws.z[t] = z0[t] - g;
       ws.w[t] = ws.w_start[t] > 0.0 ? std::max(ws.w[t], 1e-3) : 0.0;
     }
-    const detail::PolyFit g = detail::irlsFit(ws, n, m, prm, false);
+    const detail::PolyFit g = detail::irlsFit(ws, n, m, prm, false, true);
     if (!g.ok || !(g.condition <= prm.max_condition)) return jc;
     f = g;
   }
@@ -462,10 +468,16 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       if (j2.quality == EstimateQuality::Ok) {
         if (std::abs(out.k_min[i]) <= std::abs(out.k_max[i])) {
           const double k = normalCurvatureAlong(j2, t_min);
-          if (std::isfinite(k)) out.k_min[i] = static_cast<float>(std::min<double>(k, out.k_max[i]));
+          if (std::isfinite(k)) {
+            out.k_min[i] = static_cast<float>(std::min<double>(k, out.k_max[i]));
+            out.sigma_k_min[i] = static_cast<float>(detail::curvatureSigmaAlong(j2, t_min));
+          }
         } else {
           const double k = normalCurvatureAlong(j2, t_max);
-          if (std::isfinite(k)) out.k_max[i] = static_cast<float>(std::max<double>(k, out.k_min[i]));
+          if (std::isfinite(k)) {
+            out.k_max[i] = static_cast<float>(std::max<double>(k, out.k_min[i]));
+            out.sigma_k_max[i] = static_cast<float>(detail::curvatureSigmaAlong(j2, t_max));
+          }
         }
       }
     }

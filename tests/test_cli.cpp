@@ -250,7 +250,7 @@ TEST(CliCurvature, PcdOutputUsesPclNormalNames) {
   ASSERT_EQ(r.code, 0) << r.err;
   const std::string pcd = crest_test::slurp(out);
   EXPECT_NE(pcd.find("\nFIELDS x y z normal_x normal_y normal_z k_max k_min tmax_x tmax_y tmax_z tmin_x tmin_y tmin_z "
-                     "e_max e_min quality residual\n"),
+                     "e_max e_min quality residual sigma_k_max sigma_k_min\n"),
             std::string::npos)
       << pcd.substr(0, 200);
   const crest::SurfaceData s = crest::readSurface(out);

@@ -149,3 +149,84 @@ TEST_F(JetAccuracy, NoisyCurvatureScale) {
 }
 
 }  // namespace
+
+namespace {
+
+// Predicted sigma_k (CurvatureField::sigma_k_max / sigma_k_min) against the measured spread of
+// the k error, at the noise of issue 3 (0.2 x spacing + 2 % outliers) on surfaces where every
+// point sees the same geometry, so the fit's bias is the same everywhere and the spread of the
+// error around that common bias is the variance alone; its rms must match the rms of the
+// predicted sigma. Cylinder (R = 1): k_max and k_min have their own biases (the unmodelled
+// quartic of the circle), each removed. Sphere: umbilic, so the ordering k_max >= k_min pushes
+// k_max up and k_min down by a random amount that is part of the variance: one common bias,
+// that of the mean curvature, is removed from both. (The torus is left out: its bias varies
+// along the tube, default path measured/predicted 2.5 on k_max.)
+// Measured / predicted (k_max, k_min), seed 11: cylinder default 1.12 / 1.11, curvature_scale
+// 0.95 / 0.99; sphere default 1.14 / 1.23, curvature_scale 1.03 / 1.05. The default path sits
+// higher because its K follows the local noise estimate, which varies from point to point, and
+// with K the bias (the unmodelled quartic of the circle): some bias variation is in the spread.
+// Without outliers and at noise 0.1 and 0.4 (per-component bias) the cylinder stays within
+// 0.91-1.18, the sphere within 0.79-1.13. The fit kernel alone (tests/test_jet_fit, Monte Carlo
+// on exactly representable patches) is within 0.88-1.02.
+double sigmaRatio(const std::string& surface, bool umbilic, const crest::CurvatureParams& cp, const char* label,
+                  double ratio[2]) {
+  const auto surf = crest::makeSurface(surface);
+  crest::SampleParams sp;
+  sp.count = 5000;
+  sp.seed = 11;
+  sp.noise = 0.2;
+  sp.outlier_fraction = 0.02;
+  const crest::SurfaceSamples s = crest::sampleSurface(*surf, sp);
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  const crest::CurvatureResult r = crest::computeCurvature(in, cp);
+  const crest::CurvatureField& f = r.field;
+  std::vector<double> err[2], sig[2];
+  for (int i = 0; i < s.size(); ++i) {
+    if (s.outlier[i] || !(s.boundary_distance[i] > kBoundaryMargin) || !f.valid(i)) continue;
+    err[0].push_back(double(f.k_max[i]) - s.k_max[i]);
+    err[1].push_back(double(f.k_min[i]) - s.k_min[i]);
+    sig[0].push_back(f.sigma_k_max[i]);
+    sig[1].push_back(f.sigma_k_min[i]);
+  }
+  const int n = static_cast<int>(err[0].size());
+  double mean[2] = {}, measured[2], predicted[2], median[2];
+  for (int a = 0; a < 2; ++a) {
+    for (double e : err[a]) mean[a] += e / n;
+  }
+  if (umbilic) mean[0] = mean[1] = 0.5 * (mean[0] + mean[1]);
+  for (int a = 0; a < 2; ++a) {
+    double var = 0, s2 = 0;
+    for (double e : err[a]) var += (e - mean[a]) * (e - mean[a]);
+    for (double v : sig[a]) s2 += v * v;
+    measured[a] = std::sqrt(var / n);
+    predicted[a] = std::sqrt(s2 / n);
+    std::nth_element(sig[a].begin(), sig[a].begin() + n / 2, sig[a].end());
+    median[a] = sig[a][n / 2];
+    ratio[a] = measured[a] / predicted[a];
+  }
+  std::printf("sigma_k %-9s %-16s n %4d  k_max: spread %.4f predicted rms %.4f (median %.4f) ratio %.3f | "
+              "k_min: spread %.4f predicted rms %.4f (median %.4f) ratio %.3f\n",
+              surface.c_str(), label, n, measured[0], predicted[0], median[0], ratio[0], measured[1], predicted[1],
+              median[1], ratio[1]);
+  std::fflush(stdout);
+  return n;
+}
+
+TEST(JetSigma, PredictedSigmaMatchesMeasuredSpread) {
+  crest::CurvatureParams def, cs;
+  cs.jet.curvature_scale = true;
+  for (const char* surface : {"cylinder", "sphere"})
+    for (int path = 0; path < 2; ++path) {
+      double ratio[2];
+      const int n = sigmaRatio(surface, std::string(surface) == "sphere", path ? cs : def,
+                               path ? "curvature_scale" : "default", ratio);
+      EXPECT_GT(n, 4000) << surface;
+      for (int a = 0; a < 2; ++a) {
+        EXPECT_GT(ratio[a], 0.8) << surface << " path " << path << (a ? " k_min" : " k_max");
+        EXPECT_LT(ratio[a], 1.3) << surface << " path " << path << (a ? " k_min" : " k_max");
+      }
+    }
+}
+
+}  // namespace

@@ -140,6 +140,7 @@ TEST(JetFit, FailuresAreFlaggedNotZero) {
   crest::JetFit f = crest::fitJet(Eigen::Vector3f::Zero(), nb, Eigen::Vector3f::UnitZ());
   EXPECT_EQ(f.quality, crest::EstimateQuality::TooFewNeighbors);
   EXPECT_TRUE(std::isnan(f.k_max));
+  EXPECT_TRUE(std::isnan(f.sigma_k_max) && std::isnan(f.sigma_k_min));
   f = crest::fitJet(Eigen::Vector3f::Constant(NAN), nb, Eigen::Vector3f::UnitZ());
   EXPECT_EQ(f.quality, crest::EstimateQuality::NonFinitePoint);
   // Collinear samples: the 2D fit is singular.
@@ -148,6 +149,49 @@ TEST(JetFit, FailuresAreFlaggedNotZero) {
   f = crest::fitJet(Eigen::Vector3f::Zero(), line, Eigen::Vector3f::UnitZ());
   EXPECT_NE(f.quality, crest::EstimateQuality::Ok);
   EXPECT_TRUE(std::isnan(f.k_max));
+}
+
+// The predicted sigma_k of a fit is its variance, not its bias: on a patch the polynomial
+// represents exactly (quadratic for degrees 2 and 3, the quartic Patch for degree 4) the spread of
+// k over many noisy draws must match the rms of the predicted sigma, with and without the
+// robust loss (whose weights and MAD scale enter the prediction), and with outliers.
+TEST(JetFit, PredictedSigmaMatchesMonteCarloSpread) {
+  Patch quad;
+  quad.e1 = quad.b1 = quad.b2 = quad.e2 = quad.q = 0.0;
+  const Patch quartic;
+  const int trials = 400;
+  for (int deg : {2, 3, 4})
+    for (crest::RobustLoss loss : {crest::RobustLoss::None, crest::RobustLoss::Tukey})
+      for (double outliers : {0.0, 0.05}) {
+        if (loss == crest::RobustLoss::None && outliers > 0) continue;
+        crest::JetParams prm;
+        prm.degree = deg;
+        prm.robust = loss;
+        const Patch& s = deg == 4 ? quartic : quad;
+        double m[2] = {}, m2[2] = {}, p2[2] = {};
+        int n = 0;
+        for (int t = 0; t < trials; ++t) {
+          const Sampled smp = samplePatch(s, 100, 0.3, 0.003, outliers, 1000u + t);
+          const crest::JetFit f = crest::fitJet(smp.p, smp.nbrs, smp.n, prm);
+          ASSERT_TRUE(f.ok());
+          ASSERT_TRUE(std::isfinite(f.sigma_k_max) && std::isfinite(f.sigma_k_min));
+          const double k[2] = {f.k_max, f.k_min}, sg[2] = {f.sigma_k_max, f.sigma_k_min};
+          for (int a = 0; a < 2; ++a) {
+            m[a] += k[a];
+            m2[a] += k[a] * k[a];
+            p2[a] += sg[a] * sg[a];
+          }
+          ++n;
+        }
+        for (int a = 0; a < 2; ++a) {
+          const double spread = std::sqrt(std::max(0.0, m2[a] / n - (m[a] / n) * (m[a] / n)));
+          const double predicted = std::sqrt(p2[a] / n);
+          std::printf("degree %d %-5s outliers %.2f %s: spread %.5f predicted %.5f ratio %.3f\n", deg,
+                      crest::toString(loss), outliers, a ? "k_min" : "k_max", spread, predicted, spread / predicted);
+          EXPECT_GT(spread / predicted, 0.8) << "degree " << deg << " " << crest::toString(loss) << " " << outliers;
+          EXPECT_LT(spread / predicted, 1.25) << "degree " << deg << " " << crest::toString(loss) << " " << outliers;
+        }
+      }
 }
 
 TEST(JetKernel, PivotedLdltMatchesEigenLdlt) {

@@ -36,6 +36,19 @@ struct CurvatureField {
   Eigen::VectorXf e_max;     ///< d k_max / ds along t_max
   Eigen::VectorXf e_min;     ///< d k_min / ds along t_min
   Eigen::VectorXf residual;  ///< fit residual scale (estimator-specific units: length)
+  /// Predicted standard deviation of k_max and k_min (1/length) from the covariance of the fit
+  /// that produced them, at the scale actually used: sigma^2 (A^T W A)^-1 of the weighted
+  /// least-squares jet (sigma = its robust residual scale, W the final IRLS weights), carried
+  /// to the curvature along the stored principal direction to first order. It is the variance
+  /// of the fit only, not its bias: on clean data the residual is the model error of the
+  /// polynomial, so the figure is then a (small) proxy for that error, not a noise level. The
+  /// fits of neighbouring points share most of their samples, so their errors are strongly
+  /// correlated: averaging n neighbours does not divide the variance by n. Near umbilics the
+  /// ordering k_max >= k_min biases both (not included either). The jet estimator fills it
+  /// (measured calibrated within ~10 % on noisy spheres and planes, tests/test_jet_fit); the
+  /// tensor and focal estimators leave NaN (no fit covariance): consumers must fall back.
+  Eigen::VectorXf sigma_k_max;
+  Eigen::VectorXf sigma_k_min;
   std::vector<std::uint8_t> quality;  ///< EstimateQuality per point
 
   int size() const { return static_cast<int>(k_max.size()); }

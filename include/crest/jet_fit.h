@@ -141,6 +141,10 @@ struct JetFit {
   float e_max = nanf(), e_min = nanf();  ///< dk_max/ds along t_max, dk_min/ds along t_min
   float b1 = nanf(), b2 = nanf();  ///< dk_max/ds along t_min, dk_min/ds along t_max (mixed cubic terms)
   float residual = nanf();         ///< robust residual scale (length units, 1.4826 x MAD)
+  /// Predicted standard deviation of k_max / k_min (1/length): residual^2 (A^T W A)^-1 of the
+  /// final fit carried to the curvature along t_max / t_min (CurvatureField::sigma_k_max says
+  /// what it does and does not include).
+  float sigma_k_max = nanf(), sigma_k_min = nanf();
   int samples = 0;               ///< samples in the final fit (neighbours kept + p)
   int inliers = 0;               ///< samples with IRLS weight >= 0.5
   int degree = 0;                ///< degree actually fitted

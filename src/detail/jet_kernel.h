@@ -126,6 +126,9 @@ struct PolyFit {
   int inliers = 0;
   bool ok = false;
   CoeffMat cov;          // (A^T W A)^-1: times scale^2, the covariance of c
+  // Rows / columns 3..5 of (A^T W A)^-1 (the quadratic coefficients, scaled units), when asked
+  // for: times scale^2 the covariance the curvature's predicted variance comes from.
+  Eigen::Matrix3d cov2 = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 /// LDL^T with symmetric diagonal pivoting of a fixed-size symmetric matrix (lower triangle read):
@@ -227,7 +230,7 @@ struct PivotedLdlt {
 /// sum_i w_i x_i^a y_i^b (a + b <= 8), accumulated as one contiguous vector per sample; the
 /// lower triangle (all that LDLT reads) is filled from them.
 template <int M>
-inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool want_cov) {
+inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool want_cov, bool want_cov2) {
   using Mat = Eigen::Matrix<double, M, M>;
   using Vec = Eigen::Matrix<double, M, 1>;
   constexpr int degree = M == 6 ? 2 : M == 10 ? 3 : 4;
@@ -327,16 +330,19 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   const double dmin = D.minCoeff(), dmax = D.maxCoeff();
   f.condition = dmin > 0.0 ? std::sqrt(dmax / dmin) : INFINITY;
   if (want_cov) f.cov = ldlt.inverse();
+  if (want_cov2)
+    for (int a = 0; a < 3; ++a) f.cov2.col(a) = ldlt.solve(Vec::Unit(3 + a)).template segment<3>(3);
   f.ok = true;
   return f;
 }
 
 /// irlsFitFixed for m = 6, 10 or 15 coefficients (degree 2, 3, 4).
-inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov) {
+/// want_cov2: fill PolyFit::cov2 (3 solves with the factorisation at hand).
+inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov, bool want_cov2 = false) {
   switch (m) {
-    case 6: return irlsFitFixed<6>(ws, n, prm, want_cov);
-    case 10: return irlsFitFixed<10>(ws, n, prm, want_cov);
-    case 15: return irlsFitFixed<15>(ws, n, prm, want_cov);
+    case 6: return irlsFitFixed<6>(ws, n, prm, want_cov, want_cov2);
+    case 10: return irlsFitFixed<10>(ws, n, prm, want_cov, want_cov2);
+    case 15: return irlsFitFixed<15>(ws, n, prm, want_cov, want_cov2);
   }
   return PolyFit{};
 }
@@ -497,7 +503,7 @@ inline JetCore fitJetCoreAtDegree(JetWorkspace& ws, int n, const Eigen::Vector3d
   buildRows(ws, n, degree, u, v, nn, 1.0 / h);
   // Keep excluded samples excluded, but give the others a fresh chance: the frame changed.
   for (int i = 0; i < n; ++i) ws.w[i] = w_start[i] > 0.0 ? std::max(ws.w[i], 1e-3) : 0.0;
-  f = irlsFit(ws, n, m, prm, want_cov);
+  f = irlsFit(ws, n, m, prm, want_cov, true);
   if (!f.ok) return jc;
   jc.fit = f;
   jc.degree = degree;
@@ -527,6 +533,20 @@ inline JetCore fitJetCore(JetWorkspace& ws, int n, const Eigen::Vector3d& p, con
     jc = fitJetCoreAtDegree(ws, n, p, n0, prm, want_cov, degree);
   }
   return jc;
+}
+
+/// Predicted standard deviation (1/length) of the fit's normal curvature along a world tangent t
+/// of its Monge frame (a principal direction: then it is that of the principal curvature, to
+/// first order, since an eigenvalue moves by t^T dW t). With X = (t.u, t.v) in the fitting frame
+/// and f_x, f_y the fitted slopes, k = -(f_xx X_x^2 + 2 f_xy X_x X_y + f_yy X_y^2) / (|grad| h):
+/// linear in the quadratic coefficients (c3, c4, c5) = (f_xx / 2, f_xy, f_yy / 2), whose
+/// covariance is scale^2 cov2. The slopes' own noise enters k at second order only.
+inline double curvatureSigmaAlong(const JetCore& jc, const Eigen::Vector3d& t) {
+  const double x = t.dot(jc.u), y = t.dot(jc.v);
+  const Eigen::Vector3d g(2.0 * x * x, 2.0 * x * y, 2.0 * y * y);
+  const double var = g.dot(jc.fit.cov2 * g);
+  const double grad = std::sqrt(1.0 + jc.fit.c[1] * jc.fit.c[1] + jc.fit.c[2] * jc.fit.c[2]);
+  return jc.fit.scale * std::sqrt(std::max(0.0, var)) / (grad * jc.h);
 }
 
 /// The fit's extremality along a world tangent t (projected on its tangent plane).
