@@ -425,7 +425,10 @@ PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const Neighbo
   PointLaplacian L;
   L.area = pointAreas(points, graph, normals, params.area_neighbors, threads);
   L.t = kernelTimes(graph, L.area, params);
-  const NeighborGraph sym = graph.symmetrized();
+  // The rows of graph.symmetrized() (neighbours by (distance, index), duplicates dropped),
+  // merged per row from the graph's own row and its missingReverse() edges instead of
+  // scattering and sorting every edge twice (the sort dominated the assembly).
+  const NeighborGraph extra = graph.missingReverse();
   const double cut2 = params.support * params.support;
 
   // Row i: its neighbours inside the cut, column-sorted, plus the diagonal.
@@ -441,18 +444,34 @@ PointLaplacian buildPointLaplacian(const Eigen::Matrix3Xf& points, const Neighbo
 #pragma omp parallel num_threads(threads)
   {
     HeatRow hr;
+    std::vector<std::pair<float, int>> merged, tail;
+    std::vector<int> nb;
 #pragma omp for schedule(dynamic, 512)
     for (int pos = 0; pos < n; ++pos) {
-      const int i = sym.visit(pos);
+      const int i = graph.visit(pos);
+      merged.clear();
+      tail.clear();
+      for (int a = 0; a < graph.degree(i); ++a) merged.emplace_back(graph.sqDistBegin(i)[a], graph.begin(i)[a]);
+      for (int a = 0; a < extra.degree(i); ++a) tail.emplace_back(extra.sqDistBegin(i)[a], extra.begin(i)[a]);
+      if (!std::is_sorted(merged.begin(), merged.end())) std::sort(merged.begin(), merged.end());
+      std::sort(tail.begin(), tail.end());
+      const std::size_t head = merged.size();
+      merged.insert(merged.end(), tail.begin(), tail.end());
+      std::inplace_merge(merged.begin(), merged.begin() + head, merged.end());
+      merged.erase(std::unique(merged.begin(), merged.end(),
+                               [](const std::pair<float, int>& x, const std::pair<float, int>& y) { return x.second == y.second; }),
+                   merged.end());
+      nb.clear();
+      for (const auto& m : merged) nb.push_back(m.second);
       auto& row = rows[i];
-      const int deg = sym.degree(i);
-      heatKernelRow(i, points, normals, sym.begin(i), deg, nullptr, 0, L.area, L.t, params, hr);
+      const int deg = static_cast<int>(nb.size());
+      heatKernelRow(i, points, normals, nb.data(), deg, nullptr, 0, L.area, L.t, params, hr);
       row.reserve(hr.cols.size() + 1);
       for (std::size_t a = 0; a < hr.cols.size(); ++a) row.push_back({hr.cols[a], hr.value[a], hr.strong[a]});
       row.push_back({i, hr.diag, hr.strong_diag});
       std::sort(row.begin(), row.end());
       if (!(L.area[i] > 0.0)) continue;
-      const double reach2 = deg > 0 ? static_cast<double>(sym.sqDistBegin(i)[deg - 1]) : 0.0;
+      const double reach2 = deg > 0 ? static_cast<double>(merged.back().first) : 0.0;
       short_support[i] = reach2 < cut2 * L.t[i];
       L.mass[i] = hr.mass;
     }

@@ -64,7 +64,8 @@ Ellipsoid randomEllipsoid(int n, unsigned seed, double a = 1.5, double b = 1.0, 
 double ellipsoidMeanCurvatureError(int n, const crest::LaplacianParams& params, unsigned seed = 13) {
   const Ellipsoid e = randomEllipsoid(n, seed);
   const bool fan = params.weights == crest::LaplacianParams::Weights::DelaunayFan;
-  const crest::NeighborGraph g0 = crest::buildNeighborGraph(e.points, crest::NeighborhoodParams::knn(fan ? 24 : 16), 1);
+  const crest::NeighborGraph g0 =
+      crest::buildNeighborGraph(e.points, crest::NeighborhoodParams::knn(fan ? 24 : 16), params.threads);
   const crest::NeighborGraph g = crest::laplacianGraph(e.points, g0, params);
   const crest::PointLaplacian L = crest::buildPointLaplacian(e.points, g, e.normals, params);
   const Eigen::MatrixXd lx = L.apply(e.points.cast<double>().transpose());
@@ -85,12 +86,30 @@ struct DeltaXError {
   bool widened = false;
 };
 
-DeltaXError deltaXError(int n, const crest::LaplacianParams& params, unsigned seed = 7) {
-  const Eigen::Matrix3Xf p = randomSphere(n, seed);
+// A random unit sphere with the graph the operator is built on (a 16-NN graph, widened by
+// laplacianGraph(); 24-NN for the fans): shared by evaluations that differ only in the weights.
+struct SphereInput {
+  Eigen::Matrix3Xf p;
+  crest::NeighborGraph g;
+  bool widened = false;
+};
+
+SphereInput sphereInput(int n, const crest::LaplacianParams& params, unsigned seed = 7) {
+  SphereInput in;
+  in.p = randomSphere(n, seed);
   const bool fan = params.weights == crest::LaplacianParams::Weights::DelaunayFan;
-  const crest::NeighborGraph g0 = crest::buildNeighborGraph(p, crest::NeighborhoodParams::knn(fan ? 24 : 16), 1);
+  const crest::NeighborGraph g0 =
+      crest::buildNeighborGraph(in.p, crest::NeighborhoodParams::knn(fan ? 24 : 16), params.threads);
+  in.g = crest::laplacianGraph(in.p, g0, params, &in.widened);
+  return in;
+}
+
+DeltaXError deltaXError(const SphereInput& in, const crest::LaplacianParams& params) {
+  const Eigen::Matrix3Xf& p = in.p;
+  const crest::NeighborGraph& g = in.g;
+  const int n = static_cast<int>(p.cols());
   DeltaXError e;
-  const crest::NeighborGraph g = crest::laplacianGraph(p, g0, params, &e.widened);
+  e.widened = in.widened;
   const crest::PointLaplacian L = crest::buildPointLaplacian(p, g, p, params);
   const Eigen::MatrixXd x = p.cast<double>().transpose();
   const Eigen::MatrixXd lx = L.apply(x);
@@ -111,6 +130,15 @@ DeltaXError deltaXError(int n, const crest::LaplacianParams& params, unsigned se
 crest::LaplacianParams serialParams() {
   crest::LaplacianParams params;
   params.threads = 1;
+  return params;
+}
+
+// The convergence tables (80k points): two threads halve their wall time on a loaded machine;
+// the operator and the graphs do not depend on the thread count (MatrixFreeEqualsAssembled,
+// test_neighbor_graph).
+crest::LaplacianParams tableParams() {
+  crest::LaplacianParams params;
+  params.threads = 2;
   return params;
 }
 
@@ -209,15 +237,16 @@ TEST(Laplacian, NarrowGraphIsWidened) {
 // absolute 1/(4 pi t^2) scale) is printed for comparison: its tangential error grows like
 // 1 / spacing (measured 1.8 / 3.7 / 7.5 at 5k / 20k / 80k).
 TEST(Laplacian, DeltaOfCoordinatesOnSphere) {
-  const auto params = serialParams();
+  const auto params = tableParams();
   auto belkin = params;
   belkin.normalization = crest::LaplacianParams::Normalization::Absolute;
   belkin.correction_order = 0;
   const int sizes[] = {5000, 20000, 80000};
   std::printf("  N       rms|Lx+2x|/2  max|Lx+2x|/2  rms(H-1)  | plain Belkin rms|Lx+2x|/2\n");
   for (int n : sizes) {
-    const DeltaXError e = deltaXError(n, params);
-    const DeltaXError b = deltaXError(n, belkin);
+    const SphereInput in = sphereInput(n, params);  // belkin differs in the weights only
+    const DeltaXError e = deltaXError(in, params);
+    const DeltaXError b = deltaXError(in, belkin);
     std::printf("  %-7d %-13.2e %-13.2e %-9.2e | %.4f\n", n, e.rms_vector, e.max_vector, e.rms_normal, b.rms_vector);
     EXPECT_LT(e.rms_vector, 1e-3) << n;
     EXPECT_LT(e.max_vector, 1e-2) << n;
@@ -228,7 +257,7 @@ TEST(Laplacian, DeltaOfCoordinatesOnSphere) {
 // The real convergence test: H = -(Delta x) . n / 2 on the ellipsoid (1.5, 1, 0.6) against the
 // closed form. Tolerances: measured 1.2 / 0.45 / 0.21 % with ~30 % margin.
 TEST(Laplacian, MeanCurvatureOnEllipsoidConverges) {
-  const auto params = serialParams();
+  const auto params = tableParams();
   const int sizes[] = {5000, 20000, 80000};
   const double tol[] = {0.016, 0.006, 0.003};
   std::printf("  N       rel RMS error of H\n");
@@ -251,7 +280,7 @@ TEST(Laplacian, DISABLED_KernelWidthStudy) {
         if (const char* o = std::getenv("CREST_CORRECTION_ORDER")) params.correction_order = std::atoi(o);
         params.kernel_width = w;
         params.normalization = norm;
-        const DeltaXError e = deltaXError(n, params);
+        const DeltaXError e = deltaXError(sphereInput(n, params), params);
         std::printf("norm=%d width=%.1f k=%d N=%-6d sphere rms_vec=%.4f max_vec=%.4f rms_H=%.4f ellipsoid rel_H=%.4f\n",
                     int(norm), w, crest::laplacianNeighbors(params), n, e.rms_vector, e.max_vector, e.rms_normal,
                     ellipsoidMeanCurvatureError(n, params));
@@ -335,7 +364,7 @@ TEST(LaplacianFan, DeltaOfCoordinatesOnSphere) {
   std::printf("  Delaunay fan: N  rms|Lx+2x|/2  max|Lx+2x|/2  rms(H-1)   | ellipsoid rel RMS H\n");
   for (int s = 0; s < 3; ++s) {
     const int n = sizes[s];
-    const DeltaXError e = deltaXError(n, params);
+    const DeltaXError e = deltaXError(sphereInput(n, params), params);
     // The ellipsoid at 5k / 20k only (test time): the 80k value was 0.53 as well.
     const double eh = n <= 20000 ? ellipsoidMeanCurvatureError(n, params) : NAN;
     std::printf("  %-7d %-13.3e %-13.3e %-10.3e | %.4f\n", n, e.rms_vector, e.max_vector, e.rms_normal, eh);
