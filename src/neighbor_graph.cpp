@@ -78,15 +78,23 @@ std::vector<int> mortonOrder(const Eigen::Matrix3Xf& points) {
     v = (v | v << 2) & 0x1249249249249249ULL;
     return v;
   };
-  std::vector<std::uint64_t> code(n, ~0ULL);
+  // (code, index) pairs: sorting them directly (the keys are unique, so any sort gives the order
+  // a stable sort of the codes would) reads contiguous memory instead of code[] at random.
+  std::vector<std::pair<std::uint64_t, int>> key(n);
+  bool sorted = true;
   for (int i = 0; i < n; ++i) {
-    if (!finitePoint(points, i)) continue;
-    const Eigen::Vector3f q = ((points.col(i) - lo).cwiseQuotient(ext) * 2097151.0f);
-    code[i] = spread(std::uint64_t(q.x())) | spread(std::uint64_t(q.y())) << 1 | spread(std::uint64_t(q.z())) << 2;
+    std::uint64_t c = ~0ULL;
+    if (finitePoint(points, i)) {
+      const Eigen::Vector3f q = ((points.col(i) - lo).cwiseQuotient(ext) * 2097151.0f);
+      c = spread(std::uint64_t(q.x())) | spread(std::uint64_t(q.y())) << 1 | spread(std::uint64_t(q.z())) << 2;
+    }
+    key[i] = {c, i};
+    sorted = sorted && (i == 0 || key[i - 1].first <= c);
   }
   std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return code[a] < code[b]; });
+  // A cloud already in Morton order (computeCurvature hands the stages one) needs no sort.
+  if (!sorted) std::sort(key.begin(), key.end());
+  for (int t = 0; t < n; ++t) order[t] = key[t].second;
   return order;
 }
 

@@ -39,6 +39,12 @@ struct CurvatureParams {
   FocalParams focal;     ///< used when method == Focal
   NormalParams normals;  ///< orientation of the normal guesses (viewpoint taken from the input)
   int threads = 0;       ///< <= 0: OpenMP default; results do not depend on it
+  /// Run the stages on a copy of the cloud sorted along a Morton curve and scatter the results
+  /// back to input order (organized clouds are never reordered: the pixel grid is local
+  /// already). On a randomly ordered cloud every stage then reads its neighbours from nearby
+  /// memory. Speed only: the output is the same up to the order of exactly tied neighbour
+  /// distances (tests/test_pipeline_order.cpp measures how many points that changes).
+  bool reorder = true;
   ProgressCallback progress;  ///< stage names "neighbors", "normals", "curvature"
 };
 
@@ -55,7 +61,7 @@ struct CurvatureInput {
 };
 
 struct CurvatureResult {
-  NeighborGraph graph;    ///< input order
+  NeighborGraph graph;    ///< input order (its visit_order is the Morton order)
   NormalResult normals;   ///< the oriented PCA normals the estimator started from
   CurvatureField field;   ///< per point, input order
   std::vector<std::pair<std::string, double>> stage_seconds;  ///< wall time per stage
