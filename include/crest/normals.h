@@ -1,7 +1,8 @@
 // Normal estimation with consistent outward orientation.
 // PCA normals (Hoppe et al. 1992), oriented by the sensor viewpoint for scans, by face winding
 // for triangle soups, or by minimum-spanning-tree propagation on the neighbour graph with edge
-// weight 1 - |n_i . n_j| (Hoppe et al.), then flipped globally so they point outward.
+// weight 1 - |n_i . n_j| (Hoppe et al.; the tree by parallel Boruvka rounds), then flipped per
+// connected component so they point outward.
 #pragma once
 
 #include <crest/neighbor_graph.h>
@@ -50,11 +51,12 @@ void orientTowardsViewpoint(const Eigen::Matrix3Xf& points, const Eigen::Vector3
 void orientByFaces(const Eigen::Matrix3Xf& points, const std::vector<std::array<int, 3>>& triangles,
                    Eigen::Matrix3Xf& normals);
 
-/// Hoppe-style propagation over the (symmetrized) graph, one tree per connected component,
-/// each component flipped so that its normals point away from the component's interior (the
-/// extreme point along the component's main axes points away from its centroid).
-void orientByPropagation(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                         Eigen::Matrix3Xf& normals);
+/// Hoppe-style propagation along a minimum spanning forest of the graph (edges taken both ways,
+/// weight 1 - |n_i . n_j|), one tree per connected component, each component flipped so that
+/// its normals point outward (the sign of the sum of n . (p - centroid)). `threads` <= 0: OpenMP
+/// default; the result does not depend on it.
+void orientByPropagation(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, Eigen::Matrix3Xf& normals,
+                         int threads = 0);
 
 /// The whole step: PCA normals, then orientation chosen by params.
 NormalResult estimateNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
