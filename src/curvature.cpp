@@ -83,7 +83,7 @@ NeighborGraph inInputOrder(const NeighborGraph& g, const std::vector<int>& order
 
 // Restoring must move every field: a member added to CurvatureField or NormalResult has to be
 // added to restored() too.
-static_assert(sizeof(CurvatureField) == 3 * sizeof(Eigen::Matrix3Xf) + 5 * sizeof(Eigen::VectorXf) +
+static_assert(sizeof(CurvatureField) == 3 * sizeof(Eigen::Matrix3Xf) + 7 * sizeof(Eigen::VectorXf) +
                                             sizeof(std::vector<std::uint8_t>),
               "computeCurvature's restore step does not know every CurvatureField member");
 static_assert(sizeof(NormalResult) ==
@@ -100,6 +100,8 @@ CurvatureField restored(const CurvatureField& f, const std::vector<int>& rank, i
   out.e_max = gathered(f.e_max, rank, threads);
   out.e_min = gathered(f.e_min, rank, threads);
   out.residual = gathered(f.residual, rank, threads);
+  out.sigma_k_max = gathered(f.sigma_k_max, rank, threads);
+  out.sigma_k_min = gathered(f.sigma_k_min, rank, threads);
   out.quality = gathered(f.quality, rank);
   return out;
 }

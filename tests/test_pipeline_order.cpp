@@ -33,7 +33,9 @@ int differingPoints(const CurvatureResult& a, const CurvatureResult& b) {
              sameBits(a.normals.normals(c, i), b.normals.normals(c, i));
     same = same && sameBits(a.field.k_max[i], b.field.k_max[i]) && sameBits(a.field.k_min[i], b.field.k_min[i]) &&
            sameBits(a.field.e_max[i], b.field.e_max[i]) && sameBits(a.field.e_min[i], b.field.e_min[i]) &&
-           sameBits(a.field.residual[i], b.field.residual[i]);
+           sameBits(a.field.residual[i], b.field.residual[i]) &&
+           sameBits(a.field.sigma_k_max[i], b.field.sigma_k_max[i]) &&
+           sameBits(a.field.sigma_k_min[i], b.field.sigma_k_min[i]);
     diff += !same;
   }
   return diff;
