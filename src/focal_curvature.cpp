@@ -145,7 +145,7 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& original_points, c
     Eigen::MatrixXd lf;
     Eigen::VectorXd area;
     if (params.matrix_free && lp.weights == LaplacianParams::Weights::HeatKernel) {
-      const NeighborGraph extra = detail::missingReverseInOrder(lg, vo);
+      const NeighborGraph extra = detail::missingReverseInOrder(lg, vo, nt);
       lf = detail::applyHeatKernelLaplacian(points, lg, extra, normals, f, lp, &area);
     } else if (params.matrix_free) {
       lf = applyPointLaplacian(points, lg, normals, f, lp, &area);

@@ -84,25 +84,73 @@ inline NeighborGraph relabelGraph(const NeighborGraph& graph, const VisitOrder& 
   return g;
 }
 
-/// graph.missingReverse() of a relabelled graph, each row re-sorted into increasing old label:
-/// the order missingReverse() gives on the original graph (its rows run in increasing source
-/// label), so that the Laplacian rows sum their neighbours in the same order as before.
-inline NeighborGraph missingReverseInOrder(const NeighborGraph& graph, const VisitOrder& v) {
-  NeighborGraph extra = graph.missingReverse();
-  if (v.identity) return extra;
-  std::vector<std::pair<int, float>> row;
-  for (int i = 0; i < extra.size(); ++i) {
-    const int deg = extra.degree(i);
-    if (deg < 2) continue;
-    int* nb = extra.indices.data() + extra.offsets[i];
-    float* d = extra.sq_dists.data() + extra.offsets[i];
-    row.clear();
-    for (int a = 0; a < deg; ++a) row.emplace_back(nb[a], d[a]);
-    std::sort(row.begin(), row.end(),
-              [&](const std::pair<int, float>& x, const std::pair<int, float>& y) { return v.order[x.first] < v.order[y.first]; });
-    for (int a = 0; a < deg; ++a) {
-      nb[a] = row[a].first;
-      d[a] = row[a].second;
+/// graph.missingReverse() of a relabelled graph (the same edges: j -> i for every edge i -> j
+/// whose mirror is not in row j, found the same way, among j's neighbours at the same squared
+/// distance), each row sorted into increasing old label of i: the order missingReverse() gives
+/// on the original graph (its rows run in increasing source label), so that the Laplacian rows
+/// sum their neighbours in the same order as without relabelling. Written here rather than
+/// re-sorting missingReverse()'s rows: on the relabelled graph the mirror search reads nearby
+/// rows, and the scatter into rows runs in parallel (row order is fixed by the final sort).
+inline NeighborGraph missingReverseInOrder(const NeighborGraph& graph, const VisitOrder& v, int threads) {
+  if (v.identity) return graph.missingReverse();
+  const int n = graph.size();
+  // Per block of rows, the missing edges (target j, source i, squared distance).
+  struct Edge {
+    int target, source;
+    float sq_dist;
+  };
+  constexpr int kBlock = 8192;
+  const int blocks = (n + kBlock - 1) / kBlock;
+  std::vector<std::vector<Edge>> found(blocks);
+  std::vector<std::int64_t> count(n + 1, 0);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+  for (int blk = 0; blk < blocks; ++blk) {
+    auto& list = found[blk];
+    const int end = std::min(n, (blk + 1) * kBlock);
+    for (int i = blk * kBlock; i < end; ++i) {
+      for (std::int64_t o = graph.offsets[i]; o < graph.offsets[i + 1]; ++o) {
+        const int j = graph.indices[o];
+        const float* b = graph.sq_dists.data() + graph.offsets[j];
+        const float* e = graph.sq_dists.data() + graph.offsets[j + 1];
+        bool present = false;
+        if (b != e && !(graph.sq_dists[o] > e[-1])) {
+          const auto range = std::equal_range(b, e, graph.sq_dists[o]);
+          for (const float* q = range.first; q != range.second && !present; ++q)
+            present = graph.indices[graph.offsets[j] + (q - b)] == i;
+        }
+        if (!present) list.push_back({j, i, graph.sq_dists[o]});
+      }
+    }
+  }
+  // Rows: counts, then each block's edges appended (any order: every row is sorted below).
+  for (int blk = 0; blk < blocks; ++blk)
+    for (const Edge& e : found[blk]) ++count[e.target + 1];
+  NeighborGraph extra;
+  extra.offsets.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) extra.offsets[i + 1] = extra.offsets[i] + count[i + 1];
+  extra.indices.resize(extra.offsets.back());
+  extra.sq_dists.resize(extra.offsets.back());
+  std::vector<std::int64_t> fill(extra.offsets.begin(), extra.offsets.end() - 1);
+  for (int blk = 0; blk < blocks; ++blk)
+    for (const Edge& e : found[blk]) {
+      const std::int64_t f = fill[e.target]++;
+      extra.indices[f] = e.source;
+      extra.sq_dists[f] = e.sq_dist;
+    }
+#pragma omp parallel for schedule(dynamic, 4096) num_threads(threads)
+  for (int j = 0; j < n; ++j) {
+    const std::int64_t b = extra.offsets[j], e = extra.offsets[j + 1];
+    // Insertion sort by old label (rows hold a few edges).
+    for (std::int64_t x = b + 1; x < e; ++x) {
+      const int idx = extra.indices[x];
+      const float d = extra.sq_dists[x];
+      std::int64_t y = x;
+      for (; y > b && v.order[extra.indices[y - 1]] > v.order[idx]; --y) {
+        extra.indices[y] = extra.indices[y - 1];
+        extra.sq_dists[y] = extra.sq_dists[y - 1];
+      }
+      extra.indices[y] = idx;
+      extra.sq_dists[y] = d;
     }
   }
   return extra;
