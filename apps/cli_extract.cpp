@@ -267,7 +267,8 @@ std::vector<Option> extractOptions() {
                                                         "edge vertex1 vertex2), .obj (v + l) or .vtk (POLYDATA)"},
   };
   for (Option e : estimateOptions()) o.push_back(e);
-  o.push_back({"threshold", 0, "MODE", "auto", "auto (lines standing >= 2.5 noise units out, then the\n"
+  o.push_back({"threshold", 0, "MODE", "auto", "auto (lines standing >= 2.5 noise units out, in a window\n"
+                                               "widened to 2 radii of curvature on rounded crests, then the\n"
                                                "saliency knee; both reported), none, T1=V, T2=V or length=V\n"
                                                "(keep lines whose strength or length is >= V)"});
   o.push_back({"region", 0, "X,Y,Z,R", "", "re-extract inside this sphere with a regional threshold and\n"

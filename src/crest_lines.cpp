@@ -61,6 +61,13 @@ void CrestLineParams::validate() const {
   req(min_line_length >= 0.0f, "min_line_length", ">= 0");
   req(significance_min >= 0.0f && std::isfinite(significance_min), "significance_min", "finite and >= 0");
   req(significance_radius > 0.0f && significance_radius <= 100.0f, "significance_radius", "in (0, 100]");
+  req(significance_curvature_radii >= 0.0f && significance_curvature_radii <= 100.0f, "significance_curvature_radii",
+      "in [0, 100]");
+  req(significance_max_radius >= significance_radius && significance_max_radius <= 200.0f, "significance_max_radius",
+      "in [significance_radius, 200]");
+  req(significance_plateau >= 0.0f && significance_plateau <= 10.0f, "significance_plateau", "in [0, 10]");
+  req(significance_rise >= 0.0f && significance_rise <= 10.0f, "significance_rise", "in [0, 10]");
+  req(significance_centring >= 0.0f && significance_centring <= 0.5f, "significance_centring", "in [0, 0.5]");
   req(significance_scales >= 1 && significance_scales <= 3, "significance_scales", "in [1, 3]");
   req(region_radius >= 0.0f && region_center.allFinite(), "region_radius", ">= 0 with a finite center");
   req(region_top_fraction > 0.0f && region_top_fraction <= 1.0f, "region_top_fraction", "in (0, 1]");
@@ -298,6 +305,15 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
     if (mode == CrestThresholdMode::T2) rep.threshold_T2 = params.threshold_value;
     if (mode == CrestThresholdMode::Length) rep.threshold_length = params.threshold_value;
   }
+  // Points beside the middle of a rounded crest (significance -inf at every scale: the wide
+  // window found the crest, centred elsewhere) leave the kept lines: on a fillet's plateau the
+  // crest points scatter across it and lines wander from its middle to its borders.
+  if (use_significance)
+    for (int i = 0; i < m; ++i) {
+      bool off = significance.rows() > 0;
+      for (int sc = 0; sc < significance.rows(); ++sc) off = off && significance(sc, i) == -std::numeric_limits<float>::infinity();
+      if (off) keep[i] = strong[i] = 0;
+    }
   // Pieces of kept vertices touching a strong vertex; pieces made only of hysteresis survivors
   // must also be long enough (whole lines passing a user threshold are kept as they are).
   const double h = m > 0 ? quantile(std::vector<float>(cp.spacing.data(), cp.spacing.data() + m), 0.5) : 0.0;
@@ -426,6 +442,11 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"min_line_length", params.min_line_length},
                     {"significance_min", params.significance_min},
                     {"significance_radius", params.significance_radius},
+                    {"significance_curvature_radii", params.significance_curvature_radii},
+                    {"significance_max_radius", params.significance_max_radius},
+                    {"significance_plateau", params.significance_plateau},
+                    {"significance_rise", params.significance_rise},
+                    {"significance_centring", params.significance_centring},
                     {"significance_scales", params.significance_scales},
                     {"region_radius", params.region_radius},
                     {"region_top_fraction", params.region_top_fraction}};

@@ -121,13 +121,17 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
   const float h_med = medianOf(sp);
   if (!(h_med > 0.0f)) return z;
   const float top = float(1 << (scales - 1));  // the largest window, in units of the first
+  const bool by_curvature = params.significance_curvature_radii > 0.0f &&
+                            params.significance_max_radius > params.significance_radius;
   const float r_med = params.significance_radius * h_med;
   // Cells of half the largest median window: a query of up to twice that window (the clamp
-  // below) stays within the hash's 4-cell reach.
-  detail::SpatialHash hash(0.5f * top * r_med);
+  // below) stays within the hash's 4-cell reach. The grown windows use a coarser hash.
+  detail::SpatialHash hash(0.5f * top * r_med), wide(0.5f * top * params.significance_max_radius * h_med);
   for (int j = 0; j < n; ++j)
-    if (field.valid(j) && std::isfinite(field.k_max[j]) && std::isfinite(field.k_min[j]))
+    if (field.valid(j) && std::isfinite(field.k_max[j]) && std::isfinite(field.k_min[j])) {
       hash.insert(points.col(j), j);
+      if (by_curvature) wide.insert(points.col(j), j);
+    }
   const int threads = detail::resolveThreads(params.threads);
   std::vector<float> sigma1(m, nan);
 #pragma omp parallel num_threads(threads)
@@ -143,16 +147,25 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
       const Eigen::Vector3f x = cp.position.col(i), d = cp.direction.col(i);
       const Eigen::Vector3f a = cp.normal.col(i).cross(d).normalized();
       const float h = std::isfinite(cp.spacing[i]) ? std::clamp(cp.spacing[i], 0.5f * h_med, 2.0f * h_med) : h_med;
-      const float r1 = params.significance_radius * h, rmax = top * r1;
-      near.clear();
-      hash.forEachNear(x, rmax, [&](int j) {
-        const Eigen::Vector3f r = points.col(j) - x;
-        const float d2 = r.squaredNorm();
-        if (d2 > rmax * rmax) return;
-        near.push_back({r.dot(a), r.dot(d), ridge ? field.k_max[j] : -field.k_min[j], d2});
-      });
-      for (int sc = 0; sc < scales; ++sc) {
-        const float R = r1 * float(1 << sc), R2 = R * R;
+      const float r1 = params.significance_radius * h;
+      auto gather = [&](float rmax, const detail::SpatialHash& grid) {
+        near.clear();
+        grid.forEachNear(x, rmax, [&](int j) {
+          const Eigen::Vector3f r = points.col(j) - x;
+          const float d2 = r.squaredNorm();
+          if (d2 > rmax * rmax) return;
+          near.push_back({r.dot(a), r.dot(d), ridge ? field.k_max[j] : -field.k_min[j], d2});
+        });
+      };
+      // One window of radius R over `near`: levels, noise, z (NaN when it cannot be measured).
+      struct Window {
+        float z = std::numeric_limits<float>::quiet_NaN(), sigma = std::numeric_limits<float>::quiet_NaN();
+        double k_on = 0.0, drop = 0.0, m_side[2] = {0.0, 0.0}, k_ends = 0.0;
+        bool used[2] = {false, false}, centred = true;
+      };
+      auto evaluate = [&](float R, bool centring) {
+        Window w;
+        const float R2 = R * R;
         int n_on = 0;
         Eigen::Matrix3d A[2] = {Eigen::Matrix3d::Zero(), Eigen::Matrix3d::Zero()};
         Eigen::Vector3d b[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
@@ -172,18 +185,17 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
             ++cnt[side];
           }
         }
-        if (n_on < 3) continue;
+        if (n_on < 3) return w;
         Eigen::Vector3d beta[2];
-        bool used[2];
         for (int side = 0; side < 2; ++side) {
-          used[side] = cnt[side] >= 3;
-          if (used[side]) {
+          w.used[side] = cnt[side] >= 3;
+          if (w.used[side]) {
             const Eigen::LDLT<Eigen::Matrix3d> ldlt(A[side]);
             beta[side] = ldlt.info() == Eigen::Success ? ldlt.solve(b[side]) : Eigen::Vector3d(sum[side] / cnt[side], 0, 0);
             if (!beta[side].allFinite()) beta[side] = Eigen::Vector3d(sum[side] / cnt[side], 0, 0);
           }
         }
-        if (!used[0] && !used[1]) continue;
+        if (!w.used[0] && !w.used[1]) return w;
         // Levels by medians: robust to another crest crossing the window (box corners).
         for (auto& v : level) v.clear();
         for (const Near& q : near) {
@@ -192,23 +204,91 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
           if (as <= 0.25f * R) level[2].push_back(q.k);
           else if (as >= 0.5f * R) level[q.s > 0.0f].push_back(q.k);
         }
-        const double k_on = medianOf(level[2]);
-        double drop = std::numeric_limits<double>::infinity();
+        w.k_on = medianOf(level[2]);
+        w.drop = std::numeric_limits<double>::infinity();
         for (int side = 0; side < 2; ++side)
-          if (used[side]) drop = std::min(drop, k_on - double(medianOf(level[side])));
+          if (w.used[side]) {
+            w.m_side[side] = medianOf(level[side]);
+            w.drop = std::min(w.drop, w.k_on - w.m_side[side]);
+          }
+        if (centring) {
+          // Ends of the line band (|l| >= R / 2, each way): a crest continues along the line,
+          // a dome (a bump's cap) falls off along it too.
+          for (int e = 0; e < 2; ++e) level[e].clear();
+          for (const Near& q : near)
+            if (q.d2 <= R2 && std::abs(q.s) <= 0.25f * R && std::abs(q.l) >= 0.5f * R) level[q.l > 0.0f].push_back(q.k);
+          w.k_ends = std::numeric_limits<double>::infinity();
+          for (int e = 0; e < 2; ++e)
+            w.k_ends = std::min(w.k_ends, level[e].size() >= 3 ? double(medianOf(level[e])) : w.k_on);
+        }
+        // Centring: the crest point must sit at the centre of the raised band between the
+        // flanks (the centroid of k above the line through the two flank levels, placed at
+        // s = -+3R/4). On a plateau of k (a fillet, whose estimated k ripples into parallel crest
+        // lines and overshoots at its borders) every line sees about the same drop in a wide
+        // window; only the middle one is centred.
+        if (centring && params.significance_centring > 0.0f && w.used[0] && w.used[1]) {
+          double sw = 0.0, sws = 0.0;
+          const double mid = 0.5 * (w.m_side[0] + w.m_side[1]), slope = (w.m_side[1] - w.m_side[0]) / (1.5 * R);
+          for (const Near& q : near) {
+            if (q.d2 > R2 || std::abs(q.s) >= 0.5f * R) continue;
+            const double e = double(q.k) - (mid + slope * q.s);
+            if (e > 0.0) {
+              sw += e;
+              sws += e * q.s;
+            }
+          }
+          w.centred = !(sw > 0.0) || std::abs(sws / sw) <= params.significance_centring * R;
+        }
         res.clear();
         for (const Near& q : near) {
           const float as = std::abs(q.s);
           if (q.d2 > R2 || as < 0.5f * R) continue;
           const int side = q.s > 0.0f;
-          if (!used[side]) continue;
+          if (!w.used[side]) continue;
           const Eigen::Vector3d& c = beta[side];
           res.push_back(static_cast<float>(std::abs(q.k - (c(0) + c(1) * q.s / R + c(2) * q.l / R))));
         }
-        const float sigma = 1.4826f * medianOf(res);
-        if (sc == 0) sigma1[i] = sigma;
+        w.sigma = 1.4826f * medianOf(res);
         // Exact fields: sigma 0, a genuine crest is infinitely significant (capped: finite sums).
-        z(sc, i) = sigma > 0.0f ? static_cast<float>(std::clamp(drop / sigma, -1e6, 1e6)) : (drop > 0.0 ? 1e6f : 0.0f);
+        w.z = w.sigma > 0.0f ? static_cast<float>(std::clamp(w.drop / w.sigma, -1e6, 1e6)) : (w.drop > 0.0 ? 1e6f : 0.0f);
+        if (!w.centred) w.z = std::min(w.z, 0.0f);
+        return w;
+      };
+      gather(top * r1, hash);
+      Window first;
+      for (int sc = 0; sc < scales; ++sc) {
+        const Window w = evaluate(r1 * float(1 << sc), false);
+        if (sc == 0) {
+          first = w;
+          sigma1[i] = w.sigma;
+        }
+        z(sc, i) = w.z;
+      }
+      // A rounded crest wider than the window: both flanks level with the line (a plateau of
+      // k; a one-sided drop is a crest's slope, not a plateau). The window grows to
+      // significance_curvature_radii radii of curvature, so that its flanks leave a fillet of
+      // that radius (it spans |s| <= pi/4 r, the flanks start at R / 2). The wide window
+      // replaces the small one only where the crest rises there by significance_rise x its k
+      // above both flanks (a rounded edge between flatter parts); elsewhere (a Dupin surface,
+      // broad weak crests on a smooth patch) it would reach the neighbouring features.
+      if (by_curvature && std::isfinite(first.z) && first.used[0] && first.used[1]) {
+        const double k_line = std::abs(first.k_on);
+        const double step = std::max(std::abs(first.k_on - first.m_side[0]), std::abs(first.k_on - first.m_side[1]));
+        const float r_cap = params.significance_max_radius * h;
+        const float r_want = k_line > 0.0 ? static_cast<float>(std::min<double>(params.significance_curvature_radii / k_line, r_cap)) : r_cap;
+        if (step < params.significance_plateau * k_line && r_want > 1.25f * r1) {
+          gather(top * r_want, wide);
+          for (int sc = 0; sc < scales; ++sc) {
+            const Window w = evaluate(r_want * float(1 << sc), true);
+            const double top_flank = std::max(w.used[0] ? w.m_side[0] : -1e30, w.used[1] ? w.m_side[1] : -1e30);
+            if (std::isfinite(w.z) && w.drop >= params.significance_rise * std::abs(w.k_on) &&
+                w.k_ends - top_flank >= params.significance_rise * std::abs(w.k_on))
+              // Beside the middle of a confirmed rounded crest: -inf marks the point for removal
+              // from kept lines (unless the small window found it significant by itself).
+              z(sc, i) = !w.centred && !(z(sc, i) >= params.significance_min) ? -std::numeric_limits<float>::infinity()
+                                                                             : std::max(z(sc, i), w.z);
+          }
+        }
       }
     }
   }

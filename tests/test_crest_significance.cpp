@@ -3,6 +3,8 @@
 // noise estimate and z have closed-form values.
 #include <crest/crest_lines.h>
 
+#include "support/crest_eval.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -43,6 +45,14 @@ Plane ridgePlane(float amp, float w, float scale = 1.0f) {
       p.field.e_max[i] = p.field.e_min[i] = 0.0f;
       p.field.residual[i] = 0.0f;
     }
+  return p;
+}
+
+// k_max = kp on the band |x| <= half_width (a fillet's plateau), 0 elsewhere, plus the noise.
+Plane plateauPlane(float kp, float half_width) {
+  Plane p = ridgePlane(0.0f, kH);
+  for (int i = 0; i < p.pts.cols(); ++i)
+    if (std::abs(p.pts(0, i)) <= half_width) p.field.k_max[i] += kp;
   return p;
 }
 
@@ -135,6 +145,106 @@ TEST(CrestSignificance, ScalesBoundariesAndThreads) {
   const Eigen::MatrixXf a = crest::crestSignificance(p.pts, p.field, ridgeLine(0.0f), t1);
   const Eigen::MatrixXf b = crest::crestSignificance(p.pts, p.field, ridgeLine(0.0f), t2);
   EXPECT_TRUE((a.array() == b.array()).all());
+}
+
+// A rounded crest wider than the smallest window: the k profile of a fillet of radius r = 30 h
+// (k = 1/r on |x| <= pi/4 r = 23.6 h, 0 beside). With R = 16 h the flanks (8-16 h) lie on the
+// plateau: z is noise. The window grows to 2 r = 60 h, clamped to significance_max_radius = 48 h;
+// its flanks (24-48 h) are off the plateau, so on the middle line k_on - m_side = 1/r and
+// z = (1/r) / sigma = 333. A line on the plateau 7 h off the middle sees the same drop (its far
+// flank holds 38 % plateau points: median 0), but the centroid of the raised k lies 3.3 h =
+// 0.069 R beside it (> significance_centring 0.05 R), and its small window sees only noise:
+// -inf, the mark that drops the point from kept lines.
+TEST(CrestSignificance, WindowFollowsTheRadiusOfARoundedCrest) {
+  const float r = 30 * kH, kp = 1.0f / r;
+  const Plane p = plateauPlane(kp, float(M_PI / 4) * r);
+  crest::CrestLineParams fixed;
+  fixed.significance_curvature_radii = 0.0f;
+  const Eigen::MatrixXf z16 = crest::crestSignificance(p.pts, p.field, ridgeLine(0.0f), fixed);
+  const Eigen::MatrixXf z = crest::crestSignificance(p.pts, p.field, ridgeLine(0.0f));
+  const Eigen::MatrixXf off = crest::crestSignificance(p.pts, p.field, ridgeLine(7 * kH));
+  const double expect = kp / kSigma;
+  std::printf("fillet plateau r = 30 h: fixed 16 h window z median %.2f; by curvature %.1f (expected %.1f); 7 h off the "
+              "middle: %d of %d points -inf\n",
+              median(z16.row(0).transpose()), median(z.row(0).transpose()), expect,
+              int((off.array() == -std::numeric_limits<float>::infinity()).count()), int(off.cols()));
+  EXPECT_LT(z16.cwiseAbs().maxCoeff(), 1.0f);
+  EXPECT_NEAR(median(z.row(0).transpose()), expect, 0.05 * expect);
+  EXPECT_GT(z.row(0).minCoeff(), 0.9 * expect);
+  EXPECT_TRUE((off.array() == -std::numeric_limits<float>::infinity()).all());
+  // A narrow crest keeps the smallest window (its flanks already drop): the sharp ridge's z as before.
+  const Plane sharp = ridgePlane(1.0f, 2 * kH);
+  const Eigen::MatrixXf a = crest::crestSignificance(sharp.pts, sharp.field, ridgeLine(0.0f));
+  const Eigen::MatrixXf b = crest::crestSignificance(sharp.pts, sharp.field, ridgeLine(0.0f), fixed);
+  EXPECT_TRUE((a.array() == b.array()).all());
+}
+
+// Clean rounded boxes (half extents 1, 0.7, 0.5), jets + auto: the crest lines are the fillet
+// mid-lines (the straight ones, from the geometry: axis + r (b + n) / sqrt 2 along each edge).
+// Recall = length fraction of the mid-lines within 1 % of the diagonal of the result; precision
+// = the reverse, away from the corner octants (within r + tol of a corner centre). A fillet of
+// r = 0.04 (about 3 x spacing at 20k) is a narrow crest: the smallest window sees it. A fillet of
+// r = 0.2 at 50k (about 23 x spacing): its k is a plateau wider than the 16 x spacing window,
+// which alone keeps nothing of it.
+struct BoxPR {
+  crest_test::PR pr;
+  double length = 0.0;
+};
+
+BoxPR roundedBoxPR(const crest_test::Cloud& c, double r, const crest::CrestLineParams& lp) {
+  const crest::CrestLines cl = crest::extractCrestLines(c.pts, c.graph, c.field, lp);
+  const Eigen::Vector3d h(1, 0.7, 0.5), g = h - Eigen::Vector3d::Constant(r);
+  std::vector<std::array<Eigen::Vector3d, 2>> mid;
+  std::vector<Eigen::Vector3f> corners;
+  for (int i = 0; i < 3; ++i)
+    for (int sj : {1, -1})
+      for (int sk : {1, -1}) {
+        const int j = (i + 1) % 3, k = (i + 2) % 3;
+        Eigen::Vector3d a = Eigen::Vector3d::Zero();
+        a(j) = sj * (g(j) + r / std::sqrt(2.0));
+        a(k) = sk * (g(k) + r / std::sqrt(2.0));
+        Eigen::Vector3d b = a;
+        a(i) = -g(i);
+        b(i) = g(i);
+        mid.push_back({a, b});
+      }
+  for (int sx : {1, -1})
+    for (int sy : {1, -1})
+      for (int sz : {1, -1}) corners.push_back(Eigen::Vector3d(sx * g(0), sy * g(1), sz * g(2)).cast<float>());
+  const float tol = float(0.01 * c.diag);
+  const std::vector<Eigen::Vector3f> ref = crest_test::densify(mid, tol / 4), res = crest_test::densify(cl, tol / 4);
+  std::vector<Eigen::Vector3f> away;
+  for (const auto& p : res)
+    if (std::none_of(corners.begin(), corners.end(), [&](const Eigen::Vector3f& q) { return (p - q).norm() <= float(r) + tol; }))
+      away.push_back(p);
+  BoxPR out;
+  out.pr.precision = crest_test::fractionNear(away, ref, tol);
+  out.pr.recall = crest_test::fractionNear(ref, res, tol);
+  out.length = cl.report.length_after;
+  return out;
+}
+
+TEST(CrestSignificance, RoundedBoxKeepsTheFilletMidLines) {
+  crest::CrestLineParams fixed;
+  fixed.significance_curvature_radii = 0.0f;
+  const auto narrow_s = crest::makeRoundedBox({1, 0.7, 0.5}, 0.04);
+  const crest_test::Cloud narrow = crest_test::estimated(*narrow_s, 20000, 0.0);
+  const BoxPR n = roundedBoxPR(narrow, 0.04, {});
+  std::printf("rounded box r 0.04, 20k: P %.3f R %.3f (length %.2f; mid-lines 17.0)\n", n.pr.precision, n.pr.recall, n.length);
+  EXPECT_GE(n.pr.recall, 0.9);
+  EXPECT_GE(n.pr.precision, 0.9);
+
+  const auto wide_s = crest::makeRoundedBox({1, 0.7, 0.5}, 0.2);
+  const crest_test::Cloud wide = crest_test::estimated(*wide_s, 50000, 0.0);
+  const BoxPR w = roundedBoxPR(wide, 0.2, {}), w16 = roundedBoxPR(wide, 0.2, fixed);
+  std::printf("rounded box r 0.2, 50k: P %.3f R %.3f (length %.2f; mid-lines 13.6); fixed 16 x spacing window: P %.3f R %.3f "
+              "(length %.2f)\n",
+              w.pr.precision, w.pr.recall, w.length, w16.pr.precision, w16.pr.recall, w16.length);
+  // Measured 0.91 / 0.60 (fixed window: 0 / 0): the crest points scatter across the plateau and
+  // only those near its middle are kept, so the mid-lines come in pieces.
+  EXPECT_GE(w.pr.recall, 0.54);
+  EXPECT_GE(w.pr.precision, 0.82);
+  EXPECT_LT(w16.pr.recall, 0.1);
 }
 
 }  // namespace

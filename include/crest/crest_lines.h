@@ -100,7 +100,20 @@ struct CrestLineParams {
                                      ///< length-weighted mean over the line, best of the scales) reaches
                                      ///< this; 0 = off. 20k samples with 0.2-spacing noise: of the
                                      ///< sphere / cylinder / torus lines < 1 % of the length passes
-  float significance_radius = 16.0f; ///< across-crest window radius R at the first scale, x spacing
+  float significance_radius = 16.0f; ///< smallest across-crest window radius R at the first scale, x spacing
+  float significance_curvature_radii = 2.0f; ///< R grows to this many radii of curvature of the crest
+                                     ///< (c / |k|, k the median crest curvature within the smallest window's
+                                     ///< on-line band), so the flanks leave a broad rounded crest (a fillet of
+                                     ///< radius r spans |s| <= 0.79 r; the flanks start at R / 2); 0 = fixed R
+  float significance_max_radius = 48.0f; ///< largest R, x spacing (>= significance_radius)
+  float significance_plateau = 0.25f; ///< R grows only where the smallest window sees a plateau: the crest
+                                     ///< stands less than this x |k| above or below each flank
+  float significance_rise = 0.5f;    ///< and the wide window's z replaces the small one's only where the
+                                     ///< crest stands at least this x |k| above both wide flanks
+  float significance_centring = 0.05f; ///< a crest point whose centroid of raised k (above the higher flank,
+                                     ///< within |s| < R / 2) lies farther than this x R off it gets z <= 0:
+                                     ///< of the parallel lines on a plateau of k only the middle one counts
+                                     ///< (0 = off)
   int significance_scales = 1;       ///< windows R, 2R, .. (1-3), the line takes its best scale. 1: a
                                      ///< second scale (32 x spacing) lets broad weak crests through but
                                      ///< also broad false ones (20k clean Monge precision 0.95 -> 0.89)
@@ -235,8 +248,15 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
 /// side fits (the local spread of k that the fit does not explain: estimation noise). Then
 /// z = min over the sides (k_on - m_side) / sigma: how many noise units the crest stands above
 /// BOTH flanks. On a Dupin cyclide (every point a ridge, none salient) k is constant across any
-/// line and z is noise; on a genuine crest it grows with the feature. Columns: scales 1..n at
-/// radius R, 2R, ..; a side with fewer than 3 points is skipped (boundaries), none: NaN.
+/// line and z is noise; on a genuine crest it grows with the feature. Rounded crests wider than
+/// R (a fillet, where both flanks of the R window are level with the line: a plateau of k): the
+/// window grows to significance_curvature_radii / |k_on| (at most significance_max_radius x
+/// spacing); its z replaces (if larger) the small window's where the crest stands at least
+/// significance_rise x |k_on| above both wide flanks and above them at both ends along the line
+/// (a dome falls off along the line too); a point whose centroid of raised k lies more than
+/// significance_centring x R beside it (and whose small window z is below the bar) gets -inf,
+/// which drops it from the kept lines. Columns: scales 1..n at radius R, 2R, ..; a side with
+/// fewer than 3 points is skipped (boundaries), none: NaN.
 /// Returns n x C; `noise_k` (optional) receives the median sigma at the first scale.
 Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const CurvatureField& field, const CrestPoints& cp,
                                   const CrestLineParams& params = {}, double* noise_k = nullptr);
