@@ -23,13 +23,15 @@ namespace detail {
 struct VisitOrder {
   std::vector<int> order;    ///< new label -> old label (graph.visit(new))
   std::vector<int> inverse;  ///< old label -> new label
-  bool identity = true;      ///< the graph had no visit_order: nothing to relabel
+  bool identity = true;      ///< visit order 0..N-1 (none given or already sorted): nothing to relabel
 };
 
 inline VisitOrder visitOrder(const NeighborGraph& graph) {
   VisitOrder v;
   const int n = graph.size();
-  v.identity = graph.visit_order.empty();
+  v.identity = true;  // no visit_order, or the points are already in it (a Morton-sorted cloud)
+  for (int pos = 0; pos < static_cast<int>(graph.visit_order.size()) && v.identity; ++pos)
+    v.identity = graph.visit_order[pos] == pos;
   if (v.identity) return v;
   v.order = graph.visit_order;
   v.inverse.assign(n, 0);
