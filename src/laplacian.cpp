@@ -133,6 +133,28 @@ double delaunayFan(const Eigen::Vector2d* q, int count, double half, double* wei
   return 0.5 * fan2;
 }
 
+// ldlt.rcond() > 1e-8, skipping the estimate where a cheap bound already decides it: the
+// estimate is 1 / (|A|_1 est|A^-1|_1) with est|A^-1|_1 <= |A^-1|_1 (it is |A^-1 x|_1 for some
+// unit x), and |A^-1|_1 <= 2 |A^-1|_2 <= 2 |L^-1|_F^2 / min D for A = P^T L D L^T P (4 x 4), so a
+// bound above 1e-6 means the estimate is above 1e-8 too (same decision; the estimate's
+// solves were ~15 % of a heat-kernel row).
+bool wellConditioned(const Eigen::Matrix4d& a, const Eigen::LDLT<Eigen::Matrix4d>& ldlt) {
+  const Eigen::Vector4d d = ldlt.vectorD();
+  if (d.minCoeff() > 0.0 && d.allFinite()) {
+    // |A|_1 of the symmetric matrix the decomposition saw (its lower triangle).
+    double norm1 = 0.0;
+    for (int q = 0; q < 4; ++q) {
+      double col = 0.0;
+      for (int r = 0; r < 4; ++r) col += std::abs(r >= q ? a(r, q) : a(q, r));
+      norm1 = std::max(norm1, col);
+    }
+    const Eigen::Matrix4d linv = ldlt.matrixL().solve(Eigen::Matrix4d::Identity());
+    const double bound = d.minCoeff() / (2.0 * linv.squaredNorm() * norm1);
+    if (std::isfinite(bound) && bound > 1e-6) return true;
+  }
+  return ldlt.rcond() > 1e-8;
+}
+
 // Fraction of the 2D second moment of exp(-r^2 / 4t) beyond r = support sqrt(t).
 double truncatedMomentLoss(double support) {
   const double a = 0.25 * support * support;
@@ -291,7 +313,10 @@ void heatKernelRow(int i, const Eigen::Matrix3Xf& points, const Eigen::Matrix3Xf
     row.diag -= w;
     sym_moment += w * r2;
     first += w * phi;
-    second.noalias() += w * phi * phi.transpose();
+    // Lower triangle of (w phi) phi^T, as the full outer product computes it (mirrored below).
+    const Eigen::Vector4d wphi = w * phi;
+    for (int r = 0; r < 4; ++r)
+      for (int q = 0; q <= r; ++q) second(r, q) += phi[q] * wphi[r];
   }
   // Quadrature correction of the pointwise row: w'_j = w_j (1 + c . phi_j) with c making the
   // corrected moments of phi vanish. Order 1 (u, v): without it the first-moment error
@@ -299,6 +324,8 @@ void heatKernelRow(int i, const Eigen::Matrix3Xf& points, const Eigen::Matrix3Xf
   // 1 / h. Order 2 (adds the traceless second moments): random samples have
   // <u^2> != <v^2>, which leaks (k1 - k2) into the normal part (a floor of ~2 % in H on
   // the ellipsoid at fixed t / h^2, not shrinking with density).
+  for (int r = 1; r < 4; ++r)
+    for (int q = 0; q < r; ++q) second(q, r) = second(r, q);
   Eigen::Vector4d c = Eigen::Vector4d::Zero();
   if (params.correction_order > 0) {
     // Scale-free conditioning: phi scaled by powers of the kernel's RMS radius l.
@@ -313,7 +340,7 @@ void heatKernelRow(int i, const Eigen::Matrix3Xf& points, const Eigen::Matrix3Xf
           c.head<2>() = s4.head<2>().asDiagonal() * ldlt.solve(rhs.head<2>());
       } else {
         const Eigen::LDLT<Eigen::Matrix4d> ldlt(a);
-        if (ldlt.info() == Eigen::Success && ldlt.rcond() > 1e-8) c = s4.asDiagonal() * ldlt.solve(rhs);
+        if (ldlt.info() == Eigen::Success && wellConditioned(a, ldlt)) c = s4.asDiagonal() * ldlt.solve(rhs);
       }
     }
   }

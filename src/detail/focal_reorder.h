@@ -114,11 +114,16 @@ inline NeighborGraph missingReverseInOrder(const NeighborGraph& graph, const Vis
         const int j = graph.indices[o];
         const float* b = graph.sq_dists.data() + graph.offsets[j];
         const float* e = graph.sq_dists.data() + graph.offsets[j + 1];
+        // i among j's neighbours at the same squared distance (a branch-free scan of the short
+        // row: what missingReverse's equal_range search finds on rows sorted by distance).
         bool present = false;
-        if (b != e && !(graph.sq_dists[o] > e[-1])) {
-          const auto range = std::equal_range(b, e, graph.sq_dists[o]);
-          for (const float* q = range.first; q != range.second && !present; ++q)
-            present = graph.indices[graph.offsets[j] + (q - b)] == i;
+        const float sq = graph.sq_dists[o];
+        if (b != e && !(sq > e[-1])) {
+          const int* idx = graph.indices.data() + graph.offsets[j];
+          const std::int64_t len = e - b;
+          int hit = 0;
+          for (std::int64_t q = 0; q < len; ++q) hit |= (idx[q] == i) & (b[q] == sq);
+          present = hit != 0;
         }
         if (!present) list.push_back({j, i, graph.sq_dists[o]});
       }
