@@ -13,6 +13,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -61,5 +62,17 @@ int main(int argc, char** argv) {
   std::printf("%-28s %10.3f %10.2f\n", "total crest lines", lines_total, lines_total / knn);
   std::printf("result: %d crest points, %d -> %d lines, length %.3f -> %.3f\n", cl.report.crest_points,
               cl.report.lines_before, cl.report.lines_after, cl.report.length_before, cl.report.length_after);
+  // FNV-1a over the output's bytes (vertices, k, lines): equal hashes, bit-identical lines, so
+  // speed changes can be checked for an unchanged result at sizes no test runs.
+  std::uint64_t hash = 1469598103934665603ull;
+  auto mix = [&](const void* data, std::size_t bytes) {
+    const unsigned char* b = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) hash = (hash ^ b[i]) * 1099511628211ull;
+  };
+  mix(cl.vertices.data(), sizeof(float) * cl.vertices.size());
+  mix(cl.k.data(), sizeof(float) * cl.k.size());
+  mix(cl.e.data(), sizeof(float) * cl.e.size());
+  for (const auto& l : cl.lines) mix(l.vertices.data(), sizeof(int) * l.vertices.size());
+  std::printf("output hash %016llx\n", static_cast<unsigned long long>(hash));
   return 0;
 }

@@ -26,6 +26,40 @@ struct Crossing {
   CrestType type;
 };
 
+// Everything the neighbour loops read of one point, in one cache line: a neighbour costs one
+// line instead of one per field array (the loops visit points in Morton order, but the
+// labels of a sampled cloud are random, so each field array would miss on its own).
+struct alignas(64) PointRecord {
+  float x[3], t_max[3], t_min[3];
+  float k_max, k_min, e_max, e_min;
+  int valid;   ///< the estimate is valid
+  int usable;  ///< valid with finite e_max and e_min
+  Eigen::Map<const Eigen::Vector3f> pos() const { return Eigen::Map<const Eigen::Vector3f>(x); }
+  Eigen::Map<const Eigen::Vector3f> tMax() const { return Eigen::Map<const Eigen::Vector3f>(t_max); }
+  Eigen::Map<const Eigen::Vector3f> tMin() const { return Eigen::Map<const Eigen::Vector3f>(t_min); }
+};
+
+std::vector<PointRecord> packPoints(const Eigen::Matrix3Xf& points, const CurvatureField& f, int threads) {
+  const int n = f.size();
+  std::vector<PointRecord> r(n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int i = 0; i < n; ++i) {
+    PointRecord& p = r[i];
+    for (int d = 0; d < 3; ++d) {
+      p.x[d] = points(d, i);
+      p.t_max[d] = f.t_max(d, i);
+      p.t_min[d] = f.t_min(d, i);
+    }
+    p.k_max = f.k_max[i];
+    p.k_min = f.k_min[i];
+    p.e_max = f.e_max[i];
+    p.e_min = f.e_min[i];
+    p.valid = f.valid(i);
+    p.usable = p.valid && std::isfinite(p.e_max) && std::isfinite(p.e_min);
+  }
+  return r;
+}
+
 // Fixed-size chunks, so the concatenation order does not depend on the thread count.
 constexpr int kChunk = 2048;
 
@@ -153,47 +187,68 @@ void denoiseExtremalities(const Eigen::Matrix3Xf& points, const NeighborGraph& g
                           int threads) {
   const int n = f.size();
   Eigen::VectorXf emax = f.e_max, emin = f.e_min;
-  auto usable = [&](int j) { return f.valid(j) && std::isfinite(f.e_max[j]) && std::isfinite(f.e_min[j]); };
+  const std::vector<PointRecord> rec = packPoints(points, f, threads);
+  auto usable = [&](int j) { return rec[j].usable != 0; };
   std::vector<float> scatter1(2 * static_cast<std::size_t>(n), std::numeric_limits<float>::quiet_NaN());
   std::vector<float> predicted1(n, std::numeric_limits<float>::quiet_NaN());
+  // Per point, bit k: the 1-ring test of pass 1 leaves extremality k in doubt (only those points
+  // are re-fitted in pass 2: on the ellipsoid 8 % of them at 300k, 31 % at 1M).
+  std::vector<unsigned char> doubt(n, 0);
   double typical = 0.0, typical_rounding = 0.0;  // medians over the candidates: scatter, prediction
   bool rounding_limited = false;
 #pragma omp parallel num_threads(threads)
   {
-    std::vector<int> stamp(n, -1), ring, next, all;
-    // Plane fits of e_max (k = 0) and e_min (k = 1) over `all` in the frame (t_max, t_min) of i:
-    // one normal matrix for both. value = a, across = the gradient along the own direction,
-    // s = residual standard deviation; false when the fit is degenerate.
+    std::vector<int> stamp(n, -1), ring, next;
+    // Plane fits of e_max (k = 0) and e_min (k = 1) in the frame (t_max, t_min) of i: one normal
+    // matrix for both, accumulated neighbour by neighbour (a wider ring continues the sums of
+    // the narrower one in the same order, so each fit is the one a fresh sum would give).
+    // value = a, across = the gradient along the own direction, s = residual standard
+    // deviation; false when the fit is degenerate.
     struct Fit {
       double a[2], across[2], s[2];
       int n = 0;
     };
-    auto fit = [&](int i, Fit& r) {
-      const Eigen::Vector3f u = f.t_max.col(i), v = f.t_min.col(i);
-      Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-      Eigen::Vector3d rhs[2] = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero()};
-      double yy[2] = {0.0, 0.0};
-      for (const int j : all) {
-        const Eigen::Vector3f d = points.col(j) - points.col(i);
-        const double y0 = u.dot(f.t_max.col(j)) < 0.0f ? -f.e_max[j] : f.e_max[j];
-        const double y1 = v.dot(f.t_min.col(j)) < 0.0f ? -f.e_min[j] : f.e_min[j];
-        const Eigen::Vector3d row(1.0, d.dot(u), d.dot(v));
-        A += row * row.transpose();
-        rhs[0] += row * y0;
-        rhs[1] += row * y1;
-        yy[0] += y0 * y0;
-        yy[1] += y1 * y1;
-      }
-      r.n = static_cast<int>(all.size());
+    struct Sums {
+      Eigen::Matrix3d A;
+      Eigen::Vector3d rhs[2];
+      double yy[2];
+      int n;
+      Eigen::Vector3f x, u, v;
+    } sums;
+    auto start = [&](int i) {
+      sums.A.setZero();
+      sums.rhs[0].setZero();
+      sums.rhs[1].setZero();
+      sums.yy[0] = sums.yy[1] = 0.0;
+      sums.n = 0;
+      sums.x = rec[i].pos();
+      sums.u = rec[i].tMax();
+      sums.v = rec[i].tMin();
+    };
+    auto add = [&](int j) {
+      const PointRecord& pj = rec[j];
+      const Eigen::Vector3f d = pj.pos() - sums.x;
+      const double y0 = sums.u.dot(pj.tMax()) < 0.0f ? -pj.e_max : pj.e_max;
+      const double y1 = sums.v.dot(pj.tMin()) < 0.0f ? -pj.e_min : pj.e_min;
+      const Eigen::Vector3d row(1.0, d.dot(sums.u), d.dot(sums.v));
+      sums.A += row * row.transpose();
+      sums.rhs[0] += row * y0;
+      sums.rhs[1] += row * y1;
+      sums.yy[0] += y0 * y0;
+      sums.yy[1] += y1 * y1;
+      ++sums.n;
+    };
+    auto solve = [&](Fit& r) {
+      r.n = sums.n;
       if (r.n < 6) return false;
-      const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+      const Eigen::LDLT<Eigen::Matrix3d> ldlt(sums.A);
       if (ldlt.info() != Eigen::Success) return false;
       for (int k = 0; k < 2; ++k) {
-        const Eigen::Vector3d c = ldlt.solve(rhs[k]);
+        const Eigen::Vector3d c = ldlt.solve(sums.rhs[k]);
         if (!c.allFinite()) return false;
         r.a[k] = c(0);
         r.across[k] = std::abs(c(1 + k));
-        r.s[k] = std::sqrt(std::max(0.0, yy[k] - c.dot(rhs[k])) / (r.n - 3));  // SSR of the LS fit
+        r.s[k] = std::sqrt(std::max(0.0, sums.yy[k] - c.dot(sums.rhs[k])) / (r.n - 3));  // SSR of the LS fit
       }
       return true;
     };
@@ -213,20 +268,38 @@ void denoiseExtremalities(const Eigen::Matrix3Xf& points, const NeighborGraph& g
       const double h = spacing[i];
       return kRoundingGain * (points.col(i).cwiseAbs().maxCoeff() * 0x1p-23 / std::sqrt(12.0)) / (h * h * h);
     };
-    // Pass 1: the 1-ring scatter of every candidate, for the cloud's typical scatter (median).
+    // Raw e kept where the scatter, here or typically over the cloud, is not float rounding
+    // (sampling noise is the jets' business, a sharp edge's nonlinear e profile is signal),
+    // where noise cannot move a crossing by the tolerance, or where e is too far from zero (3
+    // deviations) for its sign to be in doubt. (The cloud-wide part, rounding_limited, is
+    // applied after pass 1.)
+    auto settled = [&](const Fit& ft, int k, double rounding_e, double lim) {
+      return rounding_e < 0.25 * ft.s[k] || ft.s[k] <= lim * ft.across[k] || std::abs(ft.a[k]) > 3.0 * ft.s[k];
+    };
+    // Pass 1: the 1-ring scatter of every candidate, for the cloud's typical scatter (median),
+    // and which extremalities the 1-ring test leaves in doubt. Visited in the graph's (Morton)
+    // order, so consecutive points share their neighbours' cache lines; results per point.
 #pragma omp for schedule(dynamic, 512)
-    for (int i = 0; i < n; ++i) {
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = graph.visit(pos);
       bool done[2];
       if (skip(i, done)) continue;
-      all.assign(1, i);
+      next.clear();
       for (const int* q = graph.begin(i); q != graph.end(i); ++q)
-        if (*q != i && usable(*q)) all.push_back(*q);
-      std::sort(all.begin() + 1, all.end());
+        if (*q != i && usable(*q)) next.push_back(*q);
+      std::sort(next.begin(), next.end());  // fixed summation order
+      start(i);
+      add(i);
+      for (const int j : next) add(j);
       Fit ft;
-      if (!fit(i, ft)) continue;
+      if (!solve(ft)) continue;
+      const double lim = tol * spacing[i], rounding_e = roundingNoise(i);
       for (int k = 0; k < 2; ++k)
-        if (!done[k]) scatter1[2 * i + k] = static_cast<float>(ft.s[k]);
-      predicted1[i] = static_cast<float>(roundingNoise(i));
+        if (!done[k]) {
+          scatter1[2 * i + k] = static_cast<float>(ft.s[k]);
+          if (!settled(ft, k, rounding_e, lim)) doubt[i] |= static_cast<unsigned char>(1u << k);
+        }
+      predicted1[i] = static_cast<float>(rounding_e);
     }
 #pragma omp single
     {
@@ -251,43 +324,38 @@ void denoiseExtremalities(const Eigen::Matrix3Xf& points, const NeighborGraph& g
       // R 0.971 -> 0.948). Much less: e is not a jet's (exact fields on grids: 0.0012 against 0.027).
       rounding_limited = typical <= 2.0 * typical_rounding && typical >= 0.1 * typical_rounding;
     }  // implicit barrier
-#pragma omp for schedule(dynamic, 512)
-    for (int i = 0; i < n; ++i) {
-      bool done[2];
-      if (skip(i, done)) continue;
-      const double lim = tol * spacing[i];
-      const double rounding_e = roundingNoise(i);
-      all.assign(1, i);
-      ring.assign(1, i);
-      stamp[i] = i;
-      Fit ft;
-      for (int r = 1; r <= max_rings && !(done[0] && done[1]); ++r) {
-        next.clear();
-        for (const int p : ring)
-          for (const int* q = graph.begin(p); q != graph.end(p); ++q)
-            if (stamp[*q] != i) {
-              stamp[*q] = i;
-              if (usable(*q)) next.push_back(*q);
+    // Pass 2, only where the 1-ring test left e in doubt: widen ring by ring (continuing the
+    // sums) until the plane's standard error s / (|b| sqrt(n)) is within the tolerance.
+    if (rounding_limited) {
+#pragma omp for schedule(dynamic, 64)
+      for (int pos = 0; pos < n; ++pos) {
+        const int i = graph.visit(pos);
+        if (!doubt[i]) continue;
+        bool done[2] = {!(doubt[i] & 1u), !(doubt[i] & 2u)};
+        const double lim = tol * spacing[i];
+        ring.assign(1, i);
+        stamp[i] = i;
+        start(i);
+        add(i);
+        Fit ft;
+        for (int r = 1; r <= max_rings && !(done[0] && done[1]); ++r) {
+          next.clear();
+          for (const int p : ring)
+            for (const int* q = graph.begin(p); q != graph.end(p); ++q)
+              if (stamp[*q] != i) {
+                stamp[*q] = i;
+                if (usable(*q)) next.push_back(*q);
+              }
+          std::sort(next.begin(), next.end());  // fixed summation order
+          for (const int j : next) add(j);
+          ring.swap(next);
+          if (!solve(ft)) break;
+          for (int k = 0; k < 2; ++k) {
+            if (done[k]) continue;
+            if (ft.s[k] <= lim * ft.across[k] * std::sqrt(double(ft.n)) || r == max_rings) {
+              (k == 0 ? emax : emin)[i] = static_cast<float>(ft.a[k]);
+              done[k] = true;
             }
-        std::sort(next.begin(), next.end());  // fixed summation order
-        all.insert(all.end(), next.begin(), next.end());
-        ring.swap(next);
-        if (!fit(i, ft)) break;
-        for (int k = 0; k < 2; ++k) {
-          if (done[k]) continue;
-          // Raw e kept where the scatter, here or typically over the cloud, is not float
-          // rounding (sampling noise is the jets' business, a sharp edge's nonlinear e profile
-          // is signal), where noise cannot move a
-          // crossing by the tolerance, or where e is too far from zero (3 deviations) for its
-          // sign to be in doubt.
-          if (r == 1 && (rounding_e < 0.25 * ft.s[k] || !rounding_limited || ft.s[k] <= lim * ft.across[k] ||
-                         std::abs(ft.a[k]) > 3.0 * ft.s[k])) {
-            done[k] = true;
-            continue;
-          }
-          if (ft.s[k] <= lim * ft.across[k] * std::sqrt(double(ft.n)) || r == max_rings) {
-            (k == 0 ? emax : emin)[i] = static_cast<float>(ft.a[k]);
-            done[k] = true;
           }
         }
       }
