@@ -3,8 +3,10 @@
 #include <crest/focal_curvature.h>  // pointwiseNormals
 
 #include "detail/focal_kernels.h"
+#include "detail/focal_reorder.h"
 
 #include <algorithm>
+#include <functional>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
@@ -48,15 +50,16 @@ double farthestSq(const NeighborGraph& g, int i, int count) {
 
 }  // namespace
 
-CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, const NeighborGraph& graph,
-                                       const Eigen::Matrix3Xf& normal_guess, const TensorParams& params, int threads,
-                                       const ProgressCallback& progress) {
-  params.validate();
+namespace {
+
+// The estimator on a problem whose labels are the visit order. `knn(k)` builds a k-NN graph in
+// those labels (on the points at their original labels, then relabelled: the same lists, ties
+// included, as before relabelling); `mean_spacing` is the original graph's.
+CurvatureField tensorCurvature(const Eigen::Matrix3Xf& input_points, const NeighborGraph& graph,
+                               const Eigen::Matrix3Xf& normal_guess, const TensorParams& params, int nt,
+                               double mean_spacing, const std::function<NeighborGraph(int)>& knn,
+                               const ProgressCallback& progress) {
   const int n = graph.size();
-  if (input_points.cols() != n || normal_guess.cols() != n)
-    throw std::invalid_argument("estimateTensorCurvature: points, graph and normals differ in size");
-  const int nt = detail::resolveThreads(threads);
-  if (progress) progress("curvature", 0.0);
   const Eigen::Matrix3Xf& points = input_points;
   Eigen::VectorXf residual;
   Eigen::Matrix3Xf normals = params.refine_normals
@@ -68,8 +71,8 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
   const NeighborGraph* g1 = &graph;
   int derivative_neighbors = params.derivative_neighbors;
   if (params.refine_normals && params.noise_threshold > 0.0) {
-    if (detail::medianNoiseRatio(residual, graph.meanSpacing()) > params.noise_threshold) {
-      noisy_graph = buildNeighborGraph(points, NeighborhoodParams::knn(params.noisy_neighbors), nt);
+    if (detail::medianNoiseRatio(residual, mean_spacing) > params.noise_threshold) {
+      noisy_graph = knn(params.noisy_neighbors);
       g1 = &noisy_graph;
       normals = pointwiseNormals(points, noisy_graph, normal_guess, params.normal_degree, nt);
       derivative_neighbors = std::max(derivative_neighbors, params.noisy_neighbors);
@@ -154,7 +157,7 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
   int max_degree = 0;
   for (int i = 0; i < n; ++i) max_degree = std::max(max_degree, tgraph.degree(i));
   if (derivative_neighbors > max_degree) {
-    wide = buildNeighborGraph(points, NeighborhoodParams::knn(derivative_neighbors), nt);
+    wide = knn(derivative_neighbors);
     dg = &wide;
   }
 #pragma omp parallel for schedule(dynamic, 256) num_threads(nt)
@@ -224,6 +227,36 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
     out.e_min[i] = static_cast<float>(cubic(-s, c));
     out.quality[i] = static_cast<std::uint8_t>(EstimateQuality::Ok);
     if (!abcd.allFinite() || !std::isfinite(kmax) || !std::isfinite(kmin)) out.invalidate(i, EstimateQuality::FitFailed);
+  }
+  return out;
+}
+
+}  // namespace
+
+CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, const NeighborGraph& graph,
+                                       const Eigen::Matrix3Xf& normal_guess, const TensorParams& params, int threads,
+                                       const ProgressCallback& progress) {
+  params.validate();
+  const int n = graph.size();
+  if (input_points.cols() != n || normal_guess.cols() != n)
+    throw std::invalid_argument("estimateTensorCurvature: points, graph and normals differ in size");
+  const int nt = detail::resolveThreads(threads);
+  if (progress) progress("curvature", 0.0);
+  // Run on the problem relabelled in the graph's visit order (neighbour reads of consecutive
+  // points at nearby addresses, see focal_reorder.h); same numbers to the bit.
+  const detail::VisitOrder vo = detail::visitOrder(graph);
+  auto knn = [&](int k) {
+    return detail::relabelGraph(buildNeighborGraph(input_points, NeighborhoodParams::knn(k), nt), vo, nt);
+  };
+  CurvatureField out;
+  if (vo.identity) {
+    out = tensorCurvature(input_points, graph, normal_guess, params, nt, graph.meanSpacing(), knn, progress);
+  } else {
+    const NeighborGraph relabelled = detail::relabelGraph(graph, vo, nt);
+    out = detail::scatterField(tensorCurvature(detail::gatherColumns(input_points, vo), relabelled,
+                                               detail::gatherColumns(normal_guess, vo), params, nt,
+                                               graph.meanSpacing(), knn, progress),
+                               vo);
   }
   if (progress) progress("curvature", 1.0);
   return out;

@@ -200,3 +200,31 @@ TEST(TensorCurvature, NoisyEllipsoidSwitchesToWideNeighborhoods) {
   print("noisy ellipsoid, no switch", e0);
   EXPECT_GT(e0.k_l2, 0.3);
 }
+
+// The estimator relabels the problem in the graph's visit order (cache locality) and writes the
+// output back at the caller's labels: the same numbers to the bit as visiting 0..N-1 without
+// relabelling (an empty visit_order), on clean data (60-NN derivative graph built inside) and on
+// the noisy path (90-NN graph for everything).
+TEST(TensorCurvature, RelabellingIsBitIdentical) {
+  const auto ell = crest::makeEllipsoid();
+  for (double noise : {0.0, 0.2}) {
+    const Cloud c = makeCloud(*ell, 3000, noise);
+    ASSERT_FALSE(c.graph.visit_order.empty());
+    crest::NeighborGraph plain = c.graph;
+    plain.visit_order.clear();
+    const crest::CurvatureField a = crest::estimateTensorCurvature(c.samples.points, c.graph, c.guess, {}, 2);
+    const crest::CurvatureField b = crest::estimateTensorCurvature(c.samples.points, plain, c.guess, {}, 1);
+    ASSERT_GT(a.countValid(), 2000) << "noise " << noise;
+    ASSERT_EQ(a.quality, b.quality);
+    for (int i = 0; i < a.size(); ++i) {
+      if (!a.valid(i)) continue;
+      ASSERT_EQ(a.k_max[i], b.k_max[i]) << i;
+      ASSERT_EQ(a.k_min[i], b.k_min[i]) << i;
+      ASSERT_EQ(a.e_max[i], b.e_max[i]) << i;
+      ASSERT_EQ(a.e_min[i], b.e_min[i]) << i;
+      ASSERT_EQ(a.residual[i], b.residual[i]) << i;
+      ASSERT_EQ(a.normal.col(i), b.normal.col(i)) << i;
+      ASSERT_EQ(a.t_max.col(i), b.t_max.col(i)) << i;
+    }
+  }
+}

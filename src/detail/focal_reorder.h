@@ -8,6 +8,7 @@
 // bit-identical, see missingReverseInOrder for the one list whose order depends on labels).
 #pragma once
 
+#include <crest/curvature_field.h>
 #include <crest/neighbor_graph.h>
 
 #include <Eigen/Core>
@@ -56,6 +57,29 @@ Matrix scatterColumns(const Matrix& in, const VisitOrder& v) {
   Matrix out(in.rows(), in.cols());
   const int n = static_cast<int>(v.order.size());
   for (int pos = 0; pos < n; ++pos) out.col(v.order[pos]) = in.col(pos);
+  return out;
+}
+
+/// A field computed at the new labels moved back to the old ones (every CurvatureField member;
+/// a member added to CurvatureField must be added here too).
+inline CurvatureField scatterField(const CurvatureField& in, const VisitOrder& v) {
+  if (v.identity) return in;
+  CurvatureField out;
+  out.resize(in.size());
+  for (int pos = 0; pos < in.size(); ++pos) {
+    const int o = v.order[pos];
+    out.normal.col(o) = in.normal.col(pos);
+    out.t_max.col(o) = in.t_max.col(pos);
+    out.t_min.col(o) = in.t_min.col(pos);
+    out.k_max[o] = in.k_max[pos];
+    out.k_min[o] = in.k_min[pos];
+    out.e_max[o] = in.e_max[pos];
+    out.e_min[o] = in.e_min[pos];
+    out.residual[o] = in.residual[pos];
+    out.sigma_k_max[o] = in.sigma_k_max[pos];
+    out.sigma_k_min[o] = in.sigma_k_min[pos];
+    out.quality[o] = in.quality[pos];
+  }
   return out;
 }
 
