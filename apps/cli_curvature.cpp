@@ -13,6 +13,8 @@ std::vector<Option> estimateOptions() {
       {"method", 0, "jet|tensor|focal", toString(d.method), "curvature estimator: jet (most accurate), tensor, focal\n(fastest); README: choosing an estimator"},
       {"degree", 0, "D", std::to_string(d.jet.degree), "jet degree 2, 3 or 4 (2 gives no extremalities; jet only)"},
       {"robust", 0, "none|huber|tukey|welsch", toString(d.jet.robust), "M-estimator of the robust jet fit (jet only)"},
+      {"noisy-scale", 0, "noise|curvature|auto", toString(d.jet.noisy_scale),
+       "refit of noisy points: K from the noise level, curvature-adapted K,\nor auto (curvature if the cloud is noisy; jet only)"},
   };
 }
 
@@ -25,12 +27,14 @@ CurvatureParams curvatureParams(const Args& a) {
     p.neighborhood = NeighborhoodParams::knn(static_cast<int>(a.integer("knn", p.neighborhood.k, 3, 10000)));
   }
   p.method = curvatureMethodFromString(a.choice("method", toString(p.method), {"jet", "tensor", "focal"}).c_str());
-  for (const char* jet_only : {"degree", "robust"})
+  for (const char* jet_only : {"degree", "robust", "noisy-scale"})
     if (a.has(jet_only) && p.method != CurvatureMethod::Jet)
       throw UsageError(std::string("--") + jet_only + " applies to --method jet only");
   p.jet.degree = static_cast<int>(a.integer("degree", p.jet.degree, 2, 4));
   p.jet.robust = robustLossFromString(
       a.choice("robust", toString(p.jet.robust), {"none", "huber", "tukey", "welsch"}).c_str());
+  p.jet.noisy_scale = noisyScaleFromString(
+      a.choice("noisy-scale", toString(p.jet.noisy_scale), {"noise", "curvature", "auto"}).c_str());
   p.threads = a.threads();
   p.normals.threads = p.threads;
   try {
@@ -49,7 +53,8 @@ std::string describe(const CurvatureParams& p) {
   else
     s << "radius r = " << p.neighborhood.radius;
   s << ", method " << toString(p.method);
-  if (p.method == CurvatureMethod::Jet) s << " (degree " << p.jet.degree << ", robust " << toString(p.jet.robust) << ")";
+  if (p.method == CurvatureMethod::Jet) s << " (degree " << p.jet.degree << ", robust " << toString(p.jet.robust)
+                                           << ", noisy scale " << toString(p.jet.noisy_scale) << ")";
   s << ", threads " << p.threads << (p.threads <= 0 ? " (all cores)" : "");
   return s.str();
 }
@@ -64,7 +69,7 @@ void describe(const CurvatureParams& p, Json& j) {
   switch (p.method) {
     case CurvatureMethod::Jet:
       j.value("jet_degree", p.jet.degree).value("jet_robust", toString(p.jet.robust));
-      j.value("jet_adaptive_scale", p.jet.adaptive_scale);
+      j.value("jet_adaptive_scale", p.jet.adaptive_scale).value("jet_noisy_scale", toString(p.jet.noisy_scale));
       break;
     case CurvatureMethod::Tensor:
       j.value("tensor_refine_normals", p.tensor.refine_normals).value("tensor_normal_degree", p.tensor.normal_degree);

@@ -1,5 +1,6 @@
 #include <crest/jet_fit.h>
 
+#include "detail/focal_kernels.h"  // medianNoiseRatio
 #include "detail/jet_kernel.h"
 
 #include <algorithm>
@@ -37,6 +38,23 @@ RobustLoss robustLossFromString(const char* name) {
   throw std::invalid_argument("unknown robust loss '" + s + "' (expected none, huber, tukey or welsch)");
 }
 
+const char* toString(JetParams::NoisyScale s) {
+  switch (s) {
+    case JetParams::NoisyScale::Noise: return "noise";
+    case JetParams::NoisyScale::Curvature: return "curvature";
+    case JetParams::NoisyScale::Auto: return "auto";
+  }
+  return "unknown";
+}
+
+JetParams::NoisyScale noisyScaleFromString(const char* name) {
+  const std::string s = name ? name : "";
+  if (s == "noise") return JetParams::NoisyScale::Noise;
+  if (s == "curvature") return JetParams::NoisyScale::Curvature;
+  if (s == "auto") return JetParams::NoisyScale::Auto;
+  throw std::invalid_argument("unknown noisy scale '" + s + "' (expected noise, curvature or auto)");
+}
+
 void JetParams::validate() const {
   if (degree < 2 || degree > 4) throw std::invalid_argument("JetParams.degree must be 2, 3 or 4");
   if (max_iterations < 0) throw std::invalid_argument("JetParams.max_iterations must be >= 0");
@@ -45,6 +63,11 @@ void JetParams::validate() const {
   if (jet_neighbors < 0) throw std::invalid_argument("JetParams.jet_neighbors must be >= 0");
   if (max_neighbors < 1) throw std::invalid_argument("JetParams.max_neighbors must be >= 1");
   if (!(noise_threshold > 0.0)) throw std::invalid_argument("JetParams.noise_threshold must be > 0");
+  if (noisy_scale != NoisyScale::Noise && noisy_scale != NoisyScale::Curvature && noisy_scale != NoisyScale::Auto)
+    throw std::invalid_argument("JetParams.noisy_scale must be Noise, Curvature or Auto");
+  if (!(auto_noise_threshold >= 0.0)) throw std::invalid_argument("JetParams.auto_noise_threshold must be >= 0");
+  if (!(curvature_noise_threshold > 0.0))
+    throw std::invalid_argument("JetParams.curvature_noise_threshold must be > 0");
   if (noisy_degree < 2 || noisy_degree > 4) throw std::invalid_argument("JetParams.noisy_degree must be 2, 3 or 4");
   if (noisy_neighbors < 1) throw std::invalid_argument("JetParams.noisy_neighbors must be >= 1");
   if (!(noise_exponent >= 0.0)) throw std::invalid_argument("JetParams.noise_exponent must be >= 0");
@@ -395,6 +418,14 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     }
   });
   if (!params.adaptive_scale) return field;
+  // Which refit: Auto reads the cloud's noise from the first jets (the residual-based switch of
+  // the focal and tensor estimators).
+  JetParams prm = params;
+  bool curv = params.curvature_scale || params.noisy_scale == JetParams::NoisyScale::Curvature;
+  if (!curv && params.noisy_scale == JetParams::NoisyScale::Auto)
+    curv = detail::medianNoiseRatio(field.residual, graph.meanSpacing()) > params.auto_noise_threshold;
+  prm.curvature_scale = curv;
+  const double point_threshold = curv ? params.curvature_noise_threshold : params.noise_threshold;
   // Stage 2: where the residual shows noise, the jet is refitted on a larger neighbourhood.
   // Default: K from the noise level alone (the curvature noise of a fit of radius r falls like
   // sigma * spacing / r^3) with a lower degree (less variance for the same radius); e, which is
@@ -417,15 +448,15 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     if (m == 0 || ms == 0) return;
     std::nth_element(vals, vals + m / 2, vals + m);
     const double noise = vals[m / 2];
-    if (noise <= params.noise_threshold) return;
-    if (!params.curvature_scale) {
-      const double grow = std::pow(noise / params.noise_threshold, params.noise_exponent);
-      const int K = std::min(params.max_neighbors,
-                             std::max(params.jet_neighbors, static_cast<int>(std::lround(params.noisy_neighbors * grow))));
-      const int Ke = std::min(params.max_neighbors, 2 * K);
-      if (f.load(i, std::max(K, Ke), params) != EstimateQuality::Ok) return;
+    if (noise <= point_threshold) return;
+    if (!curv) {
+      const double grow = std::pow(noise / prm.noise_threshold, prm.noise_exponent);
+      const int K = std::min(prm.max_neighbors,
+                             std::max(prm.jet_neighbors, static_cast<int>(std::lround(prm.noisy_neighbors * grow))));
+      const int Ke = std::min(prm.max_neighbors, 2 * K);
+      if (f.load(i, std::max(K, Ke), prm) != EstimateQuality::Ok) return;
       JetParams pk = params;
-      pk.degree = std::min(params.degree, params.noisy_degree);
+      pk.degree = std::min(prm.degree, prm.noisy_degree);
       const JetCore jk = f.fitPrefix(K + 1, pk, false);
       if (jk.quality != EstimateQuality::Ok) return;
       storeFit(out, i, jk);
@@ -440,20 +471,20 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     }
     std::nth_element(sps, sps + ms / 2, sps + ms);
     const double sp = sps[ms / 2];
-    if (f.load(i, params.scale_max_neighbors, params) != EstimateQuality::Ok) return;
+    if (f.load(i, prm.scale_max_neighbors, prm) != EstimateQuality::Ok) return;
     const int avail = f.samples - 1;
     JetParams pk = params;
-    pk.degree = std::min(params.degree, params.scale_degree);
-    const detail::JetCore pilot = f.fitPrefix(std::min(params.pilot_neighbors, avail) + 1, pk, false);
+    pk.degree = std::min(prm.degree, prm.scale_degree);
+    const detail::JetCore pilot = f.fitPrefix(std::min(prm.pilot_neighbors, avail) + 1, pk, false);
     if (pilot.quality != EstimateQuality::Ok) return;
     const Eigen::Vector2d pk2 = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(pilot.monge.W).eigenvalues().cwiseAbs();
     const double kap_major = pk2.maxCoeff();
-    const double kap_minor = std::max(pk2.minCoeff(), params.minor_curvature_floor * kap_major);
-    const double noise_factor = std::pow(noise / params.scale_noise_ref, params.scale_noise_exponent);
+    const double kap_minor = std::max(pk2.minCoeff(), prm.minor_curvature_floor * kap_major);
+    const double noise_factor = std::pow(noise / prm.scale_noise_ref, prm.scale_noise_exponent);
     auto samplesFor = [&](double kappa) {
       const double ks = std::max(kappa * sp, 1e-3) / 0.05;
-      const double K = params.scale_neighbors * noise_factor * std::pow(ks, -params.scale_curvature_exponent);
-      return std::clamp(static_cast<int>(std::lround(K)), std::min(params.jet_neighbors, avail), avail);
+      const double K = prm.scale_neighbors * noise_factor * std::pow(ks, -prm.scale_curvature_exponent);
+      return std::clamp(static_cast<int>(std::lround(K)), std::min(prm.jet_neighbors, avail), avail);
     };
     const int K1 = samplesFor(kap_major), K2 = samplesFor(kap_minor);
     const int n1 = std::min(K1 + 1, f.samples);
@@ -483,9 +514,9 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     }
     // e along the stored directions from a degree-3 fit on a wider neighbourhood.
     out.e_max[i] = out.e_min[i] = std::numeric_limits<float>::quiet_NaN();
-    const int ne = std::min(params.extremality_factor * K1 + 1, f.samples);
+    const int ne = std::min(prm.extremality_factor * K1 + 1, f.samples);
     JetParams pe = params;
-    pe.degree = std::min(params.degree, 3);
+    pe.degree = std::min(prm.degree, 3);
     const detail::JetCore je = f.fitPrefix(ne, pe, false);
     if (je.quality == EstimateQuality::Ok && je.degree >= 3) {
       out.e_max[i] = static_cast<float>(detail::extremalityAlong(je, t_max));

@@ -106,6 +106,25 @@ struct JetParams {
   /// features: 20k noisy sphere / cylinder keep 24 % / 9 % of the crest length instead of
   /// 0 % / 0.7 % (tests/test_crest_lines_accuracy), while the noisy Monge recall rises.
   bool curvature_scale = false;
+  /// Which refit the noisy points get. curvature_scale = true is the same as Curvature.
+  enum class NoisyScale {
+    Noise,      ///< K from the noise level alone (noisy_degree, noisy_neighbors, noise_exponent)
+    Curvature,  ///< the curvature-adapted K above, for every point with eta > curvature_noise_threshold
+    /// Curvature where the cloud is noisy: cloud noise ratio detail::medianNoiseRatio(first-jet
+    /// residuals, graph mean nearest-neighbour distance) (median residual / twice the mean
+    /// nearest-neighbour distance, ~ sigma / spacing) > auto_noise_threshold; else Noise, so a
+    /// clean cloud keeps the Noise path bit for bit (and a noisy one the Curvature path).
+    Auto,
+  };
+  NoisyScale noisy_scale = NoisyScale::Noise;
+  /// Auto's cloud threshold. Clean analytic clouds read <= 0.0011 (the rounded box's fillets;
+  /// ellipsoid, torus, Monge ~ 1e-5); noise 0.005 x spacing reads 0.004, 0.01 reads 0.008.
+  double auto_noise_threshold = 0.003;
+  /// Per-point threshold of the Curvature path (used instead of noise_threshold): the first
+  /// degree-4 jet on 26 samples amplifies noise so much that even sigma = 0.005-0.03 x spacing,
+  /// whose eta falls below 0.02, costs k errors of 0.2-0.9 (5k ellipsoid, k_min) that the
+  /// curvature-adapted refit brings to ~0.03-0.05. Clean clouds' eta: p99 <= 0.0004 (ellipsoid).
+  double curvature_noise_threshold = 0.001;
   int scale_degree = 2;
   int pilot_neighbors = 104;
   double scale_neighbors = 150.0;
@@ -130,6 +149,10 @@ struct JetParams {
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
+
+const char* toString(JetParams::NoisyScale s);
+/// "noise" | "curvature" | "auto"; throws std::invalid_argument otherwise.
+JetParams::NoisyScale noisyScaleFromString(const char* name);
 
 /// One point's fit.
 struct JetFit {
