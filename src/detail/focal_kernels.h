@@ -92,6 +92,7 @@ bool jetNormalFixed(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, co
   }
   if (!(r2 > 0.0)) return false;
   const double inv_r = 1.0 / std::sqrt(r2);
+  for (int a = 0; a < count; ++a) off[a] *= inv_r;  // scaled once for both passes
   Eigen::Vector3d n = guess;
   for (int pass = 0; pass < 2; ++pass) {
     Eigen::Vector3d e1, e2;
@@ -101,7 +102,7 @@ bool jetNormalFixed(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& p, co
     Vec row;
     double zz = 0.0;
     for (int a = 0; a < count; ++a) {
-      const Eigen::Vector3d d = off[a] * inv_r;
+      const Eigen::Vector3d& d = off[a];
       const double x = d.dot(e1), y = d.dot(e2), z = d.dot(n);
       double xp[5] = {1, x, 0, 0, 0}, yp[5] = {1, y, 0, 0, 0};
       for (int k = 2; k <= Degree; ++k) {
