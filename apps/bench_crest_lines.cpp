@@ -4,7 +4,8 @@
 // (symmetrize, saliency, crest points, linking, filtering) of extractCrestLines' report.
 // Usage: bench_crest_lines [points=1000000] [surface=ellipsoid] [threads=0]
 // Environment (optional, to compare settings of the auto threshold's significance test):
-// SIGMIN (significance_min, 0 = off), SIGR (significance_radius), SIGSC (significance_scales).
+// SIGMIN (significance_min, 0 = off), SIGR (significance_radius), SIGSC (significance_scales);
+// CGAP (max_collinear_gap, 0 = the paper's gap rule alone).
 #include <crest/analytic_surface.h>
 #include <crest/crest_lines.h>
 #include <crest/curvature.h>
@@ -48,6 +49,7 @@ int main(int argc, char** argv) {
   if (std::getenv("SIGMIN")) lp.significance_min = std::atof(std::getenv("SIGMIN"));
   if (std::getenv("SIGR")) lp.significance_radius = std::atof(std::getenv("SIGR"));
   if (std::getenv("SIGSC")) lp.significance_scales = std::atoi(std::getenv("SIGSC"));
+  if (std::getenv("CGAP")) lp.max_collinear_gap = std::atof(std::getenv("CGAP"));
   lp.threads = threads;
   t0 = Clock::now();
   const crest::CrestLines cl = crest::extractCrestLines(ss.points, cr.graph, cr.field, lp);
@@ -60,8 +62,10 @@ int main(int argc, char** argv) {
   for (const auto& [name, sec] : stages) std::printf("%-28s %10.3f %10.2f\n", name.c_str(), sec, sec / knn);
   std::printf("%-28s %10.3f %10.2f\n", "total curvature", curvature_total, curvature_total / knn);
   std::printf("%-28s %10.3f %10.2f\n", "total crest lines", lines_total, lines_total / knn);
-  std::printf("result: %d crest points, %d -> %d lines, length %.3f -> %.3f\n", cl.report.crest_points,
-              cl.report.lines_before, cl.report.lines_after, cl.report.length_before, cl.report.length_after);
+  int closed = 0;
+  for (const auto& l : cl.lines) closed += l.closed;
+  std::printf("result: %d crest points, %d -> %d lines (%d closed), length %.3f -> %.3f\n", cl.report.crest_points,
+              cl.report.lines_before, cl.report.lines_after, closed, cl.report.length_before, cl.report.length_after);
   // FNV-1a over the output's bytes (vertices, k, lines): equal hashes, bit-identical lines, so
   // speed changes can be checked for an unchanged result at sizes no test runs.
   std::uint64_t hash = 1469598103934665603ull;

@@ -50,6 +50,11 @@ void CrestLineParams::validate() const {
   req(gap_alpha_deg > 0.0f && gap_alpha_deg <= 60.0f, "gap_alpha_deg", "in (0, 60]");
   req(gap_beta_deg > 0.0f && gap_beta_deg <= 60.0f, "gap_beta_deg", "in (0, 60]");
   req(gap_gamma_deg > 0.0f && gap_gamma_deg <= 90.0f, "gap_gamma_deg", "in (0, 90]");
+  req(max_collinear_gap >= 0.0f, "max_collinear_gap", ">= 0");
+  req(collinear_gap_deg > 0.0f && collinear_gap_deg <= gap_alpha_deg && collinear_gap_deg <= gap_beta_deg,
+      "collinear_gap_deg", "in (0, min(gap_alpha_deg, gap_beta_deg)]");
+  req(collinear_gap_gamma_deg > 0.0f && collinear_gap_gamma_deg <= gap_gamma_deg, "collinear_gap_gamma_deg",
+      "in (0, gap_gamma_deg]");
   req(end_direction_length > 0.0f, "end_direction_length", "> 0");
   req(std::isfinite(threshold_value) && threshold_value >= 0.0, "threshold_value", "finite and >= 0");
   req(saliency_curv_weight >= 0.0f && saliency_var_weight >= 0.0f, "saliency_*_weight", ">= 0");
@@ -431,6 +436,9 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"gap_alpha_deg", params.gap_alpha_deg},
                     {"gap_beta_deg", params.gap_beta_deg},
                     {"gap_gamma_deg", params.gap_gamma_deg},
+                    {"max_collinear_gap", params.max_collinear_gap},
+                    {"collinear_gap_deg", params.collinear_gap_deg},
+                    {"collinear_gap_gamma_deg", params.collinear_gap_gamma_deg},
                     {"threshold_value", params.threshold_value},
                     {"saliency_curv_weight", params.saliency_curv_weight},
                     {"saliency_var_weight", params.saliency_var_weight},

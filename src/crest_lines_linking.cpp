@@ -176,12 +176,18 @@ std::vector<CrestPolyline> linkOneType(const Eigen::Matrix3Xf& x, const Eigen::M
   // ---- gap jumping between end points
   if (prm.max_gap > 0.0f) {
     const float gap = prm.max_gap * h;
+    // Longer jumps only between collinear ends: both end directions and both crest directions
+    // within collinear_gap_deg of the jump, the end directions within collinear_gap_gamma_deg
+    // of each other (a curve bending by more cannot be bridged that far without guessing).
+    const float reach = std::max(gap, prm.max_collinear_gap * h);
+    const float cc = static_cast<float>(std::cos(prm.collinear_gap_deg * kPi / 180.0));
+    const float ccg = static_cast<float>(std::cos(prm.collinear_gap_gamma_deg * kPi / 180.0));
     const float end_len = prm.end_direction_length * h;
     std::vector<int> ends;
     for (int v = 0; v < m; ++v)
       if (g.degree(v) == 1) ends.push_back(v);
     std::vector<Eigen::Vector3f> u(ends.size());
-    detail::SpatialHash hash(std::max(gap, 1e-30f));
+    detail::SpatialHash hash(std::max(reach, 1e-30f));
     for (std::size_t i = 0; i < ends.size(); ++i) {
       const int back = g.walkBack(ends[i], end_len);
       u[i] = (x.col(ends[i]) - x.col(back)).normalized();
@@ -196,14 +202,16 @@ std::vector<CrestPolyline> linkOneType(const Eigen::Matrix3Xf& x, const Eigen::M
     };
     std::vector<Jump> jumps;
     for (std::size_t i = 0; i < ends.size(); ++i)
-      hash.forEachNear(x.col(ends[i]), gap, [&](int j) {
+      hash.forEachNear(x.col(ends[i]), reach, [&](int j) {
         if (j <= static_cast<int>(i)) return;
         const Eigen::Vector3f d = x.col(ends[j]) - x.col(ends[i]);
         const float l = d.norm();
-        if (!(l > 0.0f) || l > gap) return;
+        if (!(l > 0.0f) || l > reach) return;
         const Eigen::Vector3f dn = d / l;
-        if (u[i].dot(dn) > ca && u[j].dot(-dn) > cb && u[i].dot(-u[j]) > cg)
-          jumps.push_back({l, static_cast<int>(i), j});
+        const bool ok = l <= gap ? u[i].dot(dn) > ca && u[j].dot(-dn) > cb && u[i].dot(-u[j]) > cg
+                                 : u[i].dot(dn) > cc && u[j].dot(-dn) > cc && u[i].dot(-u[j]) > ccg &&
+                                       std::abs(dir.col(ends[i]).dot(dn)) > cc && std::abs(dir.col(ends[j]).dot(dn)) > cc;
+        if (ok) jumps.push_back({l, static_cast<int>(i), j});
       });
     std::sort(jumps.begin(), jumps.end(),
               [](const Jump& p, const Jump& q) { return std::tie(p.len, p.i, p.j) < std::tie(q.len, q.i, q.j); });

@@ -11,6 +11,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <stdexcept>
 #include <vector>
 
 namespace {
@@ -426,6 +427,63 @@ TEST(CrestRegion, TopFractionIsARankAndKeptLinesStayWhole) {
   EXPECT_NEAR(rs.report.region_threshold, c.r.kappa(xs + h / 2), 1e-4 * c.r.kappa(xs));
   ASSERT_EQ(rs.size(), g.size());
   EXPECT_EQ(lineSet(rs), lineSet(g));
+}
+
+}  // namespace
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Gap jumping (linkCrestPoints) on synthetic crest points: unit spacing, two straight runs of
+// ridge points along x, the crest direction along x.
+crest::CrestPoints twoRuns(float gap, float bend_deg, float offset) {
+  std::vector<Eigen::Vector3f> x, d;
+  for (int i = 0; i <= 20; ++i) {
+    x.emplace_back(float(i), 0.0f, 0.0f);
+    d.emplace_back(1.0f, 0.0f, 0.0f);
+  }
+  const float c = std::cos(float(bend_deg * M_PI / 180)), s = std::sin(float(bend_deg * M_PI / 180));
+  for (int i = 0; i <= 20; ++i) {
+    x.emplace_back(20.0f + gap + c * i, offset + s * i, 0.0f);
+    d.emplace_back(c, s, 0.0f);
+  }
+  crest::CrestPoints cp;
+  const int m = static_cast<int>(x.size());
+  cp.position.resize(3, m);
+  cp.direction.resize(3, m);
+  cp.spacing.setOnes(m);
+  cp.type.assign(m, CrestType::Ridge);
+  for (int i = 0; i < m; ++i) {
+    cp.position.col(i) = x[i];
+    cp.direction.col(i) = d[i];
+  }
+  return cp;
+}
+
+int piecesOf(const crest::CrestPoints& cp, const CrestLineParams& p = {}) {
+  return static_cast<int>(crest::linkCrestPoints(cp, p).size());
+}
+
+// Up to max_gap (8 spacings) the paper's angles (alpha, beta < 60 deg, gamma < 90 deg); beyond,
+// up to max_collinear_gap (12), only collinear ends: end and crest directions within 15 deg of
+// the jump, end directions within 20 deg of each other.
+TEST(CrestGaps, CollinearEndsJumpFartherThanMaxGap) {
+  EXPECT_EQ(piecesOf(twoRuns(7.5f, 40.0f, 0.0f)), 1);   // short jump: the paper's angles allow 40 deg
+  EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 0.0f)), 1);   // collinear, 10 spacings
+  EXPECT_EQ(piecesOf(twoRuns(11.9f, 0.0f, 0.0f)), 1);
+  EXPECT_EQ(piecesOf(twoRuns(12.5f, 0.0f, 0.0f)), 2);   // beyond max_collinear_gap
+  EXPECT_EQ(piecesOf(twoRuns(10.0f, 25.0f, 0.0f)), 2);  // bent by 25 deg > 20 deg (gamma)
+  EXPECT_EQ(piecesOf(twoRuns(10.0f, 10.0f, 0.0f)), 1);  // bent by 10 deg: kept
+  // Parallel but offset sideways: the jump leaves the crest direction by atan(3.5 / 10) = 19 deg.
+  EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 3.5f)), 2);
+  EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 1.0f)), 1);   // 5.7 deg
+  CrestLineParams off;
+  off.max_collinear_gap = 0.0f;  // the paper's rule alone
+  EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 0.0f), off), 2);
+  EXPECT_EQ(piecesOf(twoRuns(7.5f, 0.0f, 0.0f), off), 1);
+  CrestLineParams bad;
+  bad.collinear_gap_deg = 70.0f;  // wider than alpha: not a stricter rule
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 
 }  // namespace

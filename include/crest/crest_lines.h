@@ -81,6 +81,13 @@ struct CrestLineParams {
   float gap_beta_deg = 60.0f;          ///< angle(end direction of b, -jump) < beta  (< 60 deg)
   float gap_gamma_deg = 90.0f;         ///< angle(end direction of a, -end direction of b) < gamma (< 90 deg)
   float end_direction_length = 3.0f;   ///< end directions measured over this length, x spacing
+  float max_collinear_gap = 12.0f;     ///< beyond max_gap, jumps up to this (x spacing) between collinear
+                                       ///< ends only (0 or <= max_gap: off). 1M ellipsoid: the rim's two
+                                       ///< 8.15-spacing gaps close (one closed rim) while the 20k Monge
+                                       ///< figures stay (max_gap 9 instead: clean P 0.948 -> 0.920)
+  float collinear_gap_deg = 15.0f;     ///< for those: both end directions and both crest directions within
+                                       ///< this angle of the jump
+  float collinear_gap_gamma_deg = 20.0f; ///< and the two end directions within this angle of each other
   // ---- filtering
   CrestThresholdMode threshold_mode = CrestThresholdMode::Auto;
   double threshold_value = 0.0;      ///< for T1 / T2 / Length modes
