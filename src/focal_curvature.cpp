@@ -137,29 +137,33 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& original_points, c
       wide = detail::relabelGraph(laplacianGraph(detail::scatterColumns(points, vo), original_graph, lp), vo, nt);
     }
     const NeighborGraph& lg = widen ? wide : graph;
-    Eigen::MatrixXd f(6, n);
-    f.topRows(3) = points.cast<double>();
-    f.bottomRows(3) = normals.cast<double>();
-    for (int i = 0; i < n; ++i)
-      if (!f.col(i).allFinite()) f.col(i).setZero();  // invalid points have empty rows anyway
-    Eigen::MatrixXd lf;
     Eigen::VectorXd area;
     if (params.matrix_free && lp.weights == LaplacianParams::Weights::HeatKernel) {
+      // s and q straight from the rows (no 6 x N input and output copies).
       const NeighborGraph extra = detail::missingReverseInOrder(lg, vo, nt);
-      lf = detail::applyHeatKernelLaplacian(points, lg, extra, normals, f, lp, &area);
-    } else if (params.matrix_free) {
-      lf = applyPointLaplacian(points, lg, normals, f, lp, &area);
+      detail::heatKernelNormalSums(points, lg, extra, normals, lp, area, sv, qv);
     } else {
-      const PointLaplacian L = buildPointLaplacian(points, lg, normals, lp);
-      lf = L.apply(f.transpose()).transpose();
-      area = L.area;
+      Eigen::MatrixXd f(6, n);
+      f.topRows(3) = points.cast<double>();
+      f.bottomRows(3) = normals.cast<double>();
+      for (int i = 0; i < n; ++i)
+        if (!f.col(i).allFinite()) f.col(i).setZero();  // invalid points have empty rows anyway
+      Eigen::MatrixXd lf;
+      if (params.matrix_free) {
+        lf = applyPointLaplacian(points, lg, normals, f, lp, &area);
+      } else {
+        const PointLaplacian L = buildPointLaplacian(points, lg, normals, lp);
+        lf = L.apply(f.transpose()).transpose();
+        area = L.area;
+      }
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+        sv[i] = -lf.col(i).head<3>().dot(nrm);
+        qv[i] = -lf.col(i).tail<3>().dot(nrm);
+      }
     }
-    for (int i = 0; i < n; ++i) {
-      const Eigen::Vector3d nrm = normals.col(i).cast<double>();
-      sv[i] = -lf.col(i).head<3>().dot(nrm);
-      qv[i] = -lf.col(i).tail<3>().dot(nrm);
-      ok[i] = nrm.allFinite() && area[i] > 0.0 && std::isfinite(sv[i]) && std::isfinite(qv[i]);
-    }
+    for (int i = 0; i < n; ++i)
+      ok[i] = normals.col(i).allFinite() && area[i] > 0.0 && std::isfinite(sv[i]) && std::isfinite(qv[i]);
   }
   if (progress) progress("curvature", 0.7);
 

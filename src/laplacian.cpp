@@ -583,6 +583,44 @@ Eigen::MatrixXd detail::applyHeatKernelLaplacian(const Eigen::Matrix3Xf& points,
   return out;
 }
 
+void detail::heatKernelNormalSums(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, const NeighborGraph& extra,
+                                  const Eigen::Matrix3Xf& normals, const LaplacianParams& params, Eigen::VectorXd& area,
+                                  Eigen::VectorXd& s, Eigen::VectorXd& q) {
+  const int n = graph.size();
+  const int threads = resolveThreads(params.threads);
+  area = pointAreas(points, graph, normals, params.area_neighbors, threads);
+  const Eigen::VectorXd t = kernelTimes(graph, area, params);
+  s.resize(n);
+  q.resize(n);
+  using Vector6d = Eigen::Matrix<double, 6, 1>;
+  // f = [x y z nx ny nz] as applyHeatKernelLaplacian's callers build it (columns of invalid
+  // points zeroed there; they have no area, so they are in no row and have empty rows).
+  auto column = [&](int j) {
+    Vector6d c;
+    c << points.col(j).cast<double>(), normals.col(j).cast<double>();
+    return c;
+  };
+#pragma omp parallel num_threads(threads)
+  {
+    HeatRow hr;
+    Vector6d acc;
+#pragma omp for schedule(dynamic, 512)
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = graph.visit(pos);
+      heatKernelRow(i, points, normals, graph.begin(i), graph.degree(i), extra.begin(i), extra.degree(i), area, t, params,
+                    hr);
+      acc.setZero();
+      if (!hr.cols.empty()) {
+        const Vector6d fi = column(i);
+        for (std::size_t a = 0; a < hr.cols.size(); ++a) acc.noalias() += hr.strong[a] * (column(hr.cols[a]) - fi);
+      }
+      const Eigen::Vector3d nrm = normals.col(i).cast<double>();
+      s[i] = -acc.head<3>().dot(nrm);
+      q[i] = -acc.tail<3>().dot(nrm);
+    }
+  }
+}
+
 namespace {
 
 // (B - sigma I)^-1 for the symmetric positive semidefinite B = M^-1/2 (-S) M^-1/2 and sigma < 0,
