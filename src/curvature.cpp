@@ -199,8 +199,9 @@ CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& param
              params.jet.jet_neighbors > params.neighborhood.k) {
     // The first jets want jet_neighbors nearest: one kNN search that wide, cut to k for the
     // graph, costs less than finding the extra ones through the rings of the k graph.
-    jet_graph = buildNeighborGraph(pts, NeighborhoodParams::knn(params.jet.jet_neighbors), params.threads);
-    res.graph = jet_graph.prefix(params.neighborhood.k);
+    NestedKnnGraphs both = buildNestedKnnGraphs(pts, params.neighborhood.k, params.jet.jet_neighbors, params.threads);
+    jet_graph = std::move(both.wide);
+    res.graph = std::move(both.narrow);
   } else {
     res.graph = buildNeighborGraph(pts, params.neighborhood, params.threads);
   }

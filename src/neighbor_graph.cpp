@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -98,74 +99,119 @@ std::vector<int> mortonOrder(const Eigen::Matrix3Xf& points) {
   return order;
 }
 
-NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const NeighborhoodParams& params,
-                                 int threads) {
-  params.validate();
+namespace {
+
+// The k-d tree over the finite points, queried in Morton order.
+struct KnnIndex {
+  std::vector<int> finite;  // tree position -> point
+  Eigen::Matrix<float, 3, Eigen::Dynamic> data;
+  std::unique_ptr<flann::KDTreeSingleIndex<flann::L2_Simple<float>>> index;
+  explicit KnnIndex(const Eigen::Matrix3Xf& points) {
+    const int n = static_cast<int>(points.cols());
+    finite.reserve(n);
+    for (int i = 0; i < n; ++i)
+      if (finitePoint(points, i)) finite.push_back(i);
+    if (finite.size() < 2) return;
+    data.resize(3, static_cast<Eigen::Index>(finite.size()));
+    for (std::size_t j = 0; j < finite.size(); ++j) data.col(j) = points.col(finite[j]);
+    flann::Matrix<float> dataset(data.data(), finite.size(), 3);
+    index = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(dataset,
+                                                                                flann::KDTreeSingleIndexParams(12));
+    index->buildIndex();
+  }
+  int size() const { return static_cast<int>(finite.size()); }
+};
+
+// CSR layout of a kNN graph with `per` neighbours for every finite point.
+NeighborGraph knnLayout(const Eigen::Matrix3Xf& points, int per) {
   const int n = static_cast<int>(points.cols());
-  // Index only finite points; FLANN's tree would be poisoned by NaN coordinates.
-  std::vector<int> finite;
-  finite.reserve(n);
-  for (int i = 0; i < n; ++i)
-    if (finitePoint(points, i)) finite.push_back(i);
-  const int nf = static_cast<int>(finite.size());
-  if (nf < 2) return fromLists(std::vector<std::vector<std::pair<float, int>>>(n));
+  NeighborGraph g;
+  g.offsets.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + (finitePoint(points, i) ? per : 0);
+  g.indices.resize(g.offsets.back());
+  g.sq_dists.resize(g.offsets.back());
+  return g;
+}
 
-  Eigen::Matrix<float, 3, Eigen::Dynamic> data(3, nf);
-  for (int j = 0; j < nf; ++j) data.col(j) = points.col(finite[j]);
-  flann::Matrix<float> dataset(data.data(), nf, 3);
-  flann::KDTreeSingleIndex<flann::L2_Simple<float>> index(dataset, flann::KDTreeSingleIndexParams(12));
-  index.buildIndex();
-
+// kNN rows at k (into `wide`) and, if `narrow` is given, their first narrow_k (into `narrow`),
+// from one search per point. Every finite point gets exactly want - 1 neighbours (self dropped,
+// or the farthest when duplicates crowd self out), so the CSR layout is known up front and each
+// query writes its row in place. The tree is searched through findNeighbors with a reused result
+// set: the Matrix interface would open an OpenMP region and allocate a result set per query.
+void searchKnn(const Eigen::Matrix3Xf& points, int k, int threads, NeighborGraph& wide, int narrow_k,
+               NeighborGraph* narrow) {
+  const int n = static_cast<int>(points.cols());
+  const KnnIndex tree(points);
+  const int nf = tree.size();
+  if (nf < 2) {
+    wide = knnLayout(points, 0);
+    if (narrow) *narrow = knnLayout(points, 0);
+    return;
+  }
+  const int want = std::min(k + 1, nf);
+  const int cut = std::min(narrow_k, want - 1);
+  wide = knnLayout(points, want - 1);
+  if (narrow) *narrow = knnLayout(points, cut);
   // Query in Morton order: consecutive queries touch the same tree nodes.
   const std::vector<int> order = mortonOrder(points);
   flann::SearchParams sp(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
-  const int nthreads = resolveThreads(threads);
-
-  if (params.mode == NeighborhoodParams::Mode::Knn) {
-    // Every finite point gets exactly want - 1 neighbours (self dropped, or the farthest when
-    // duplicates crowd self out), so the CSR layout is known up front and each query writes its
-    // row in place. The tree is searched through findNeighbors with a reused result set: the
-    // Matrix interface would open an OpenMP region and allocate a result set per query.
-    const int want = std::min(params.k + 1, nf);
-    NeighborGraph g;
-    g.offsets.assign(n + 1, 0);
-    for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + (finitePoint(points, i) ? want - 1 : 0);
-    g.indices.resize(g.offsets.back());
-    g.sq_dists.resize(g.offsets.back());
-#pragma omp parallel num_threads(nthreads)
-    {
-      flann::KNNSimpleResultSet<float> rs(want);
-      std::vector<std::size_t> idx(want);
-      std::vector<float> dst(want);
-      std::vector<std::pair<float, int>> row;
-      row.reserve(want);
+#pragma omp parallel num_threads(resolveThreads(threads))
+  {
+    flann::KNNSimpleResultSet<float> rs(want);
+    std::vector<std::size_t> idx(want);
+    std::vector<float> dst(want);
+    std::vector<std::pair<float, int>> row;
+    row.reserve(want);
 #pragma omp for schedule(dynamic, 256)
-      for (int o = 0; o < n; ++o) {
-        const int i = order[o];
-        if (!finitePoint(points, i)) continue;
-        const Eigen::Vector3f q = points.col(i);
-        rs.clear();
-        index.findNeighbors(rs, q.data(), sp);
-        rs.copy(idx.data(), dst.data(), want);
-        row.clear();
-        for (int t = 0; t < want; ++t) {
-          const int j = finite[idx[t]];
-          if (j != i) row.emplace_back(dst[t], j);
-        }
-        row.resize(want - 1);
-        // Ties (duplicates, grids) in a fixed order whatever the tree did: distance, then index.
-        std::sort(row.begin(), row.end());
-        std::int64_t out = g.offsets[i];
-        for (const auto& [d, j] : row) {
-          g.indices[out] = j;
-          g.sq_dists[out++] = d;
+    for (int o = 0; o < n; ++o) {
+      const int i = order[o];
+      if (!finitePoint(points, i)) continue;
+      const Eigen::Vector3f q = points.col(i);
+      rs.clear();
+      tree.index->findNeighbors(rs, q.data(), sp);
+      rs.copy(idx.data(), dst.data(), want);
+      row.clear();
+      for (int t = 0; t < want; ++t) {
+        const int j = tree.finite[idx[t]];
+        if (j != i) row.emplace_back(dst[t], j);
+      }
+      row.resize(want - 1);
+      // Ties (duplicates, grids) in a fixed order whatever the tree did: distance, then index.
+      std::sort(row.begin(), row.end());
+      std::int64_t out = wide.offsets[i];
+      for (const auto& [d, j] : row) {
+        wide.indices[out] = j;
+        wide.sq_dists[out++] = d;
+      }
+      if (narrow) {
+        std::int64_t out2 = narrow->offsets[i];
+        for (int t = 0; t < cut; ++t) {
+          narrow->indices[out2] = row[t].second;
+          narrow->sq_dists[out2++] = row[t].first;
         }
       }
     }
-    g.visit_order = order;
+  }
+  wide.visit_order = order;
+  if (narrow) narrow->visit_order = order;
+}
+
+}  // namespace
+
+NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const NeighborhoodParams& params,
+                                 int threads) {
+  params.validate();
+  if (params.mode == NeighborhoodParams::Mode::Knn) {
+    NeighborGraph g;
+    searchKnn(points, params.k, threads, g, 0, nullptr);
     return g;
   }
-
+  const int n = static_cast<int>(points.cols());
+  const KnnIndex tree(points);
+  if (tree.size() < 2) return fromLists(std::vector<std::vector<std::pair<float, int>>>(n));
+  const std::vector<int> order = mortonOrder(points);
+  flann::SearchParams sp(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
+  const int nthreads = resolveThreads(threads);
   const float r2 = params.radius * params.radius;
   std::vector<std::vector<std::pair<float, int>>> lists(n);
 #pragma omp parallel num_threads(nthreads)
@@ -179,9 +225,9 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
       Eigen::Vector3f q = points.col(i);
       flann::Matrix<float> query(q.data(), 1, 3);
       auto& out = lists[i];
-      index.radiusSearch(query, ridx, rdst, r2, sp);
+      tree.index->radiusSearch(query, ridx, rdst, r2, sp);
       for (std::size_t t = 0; t < ridx[0].size(); ++t) {
-        const int j = finite[ridx[0][t]];
+        const int j = tree.finite[ridx[0][t]];
         if (j != i) out.emplace_back(rdst[0][t], j);
       }
       // Ties in a fixed order (distance, then index) before the max_k cut.
@@ -191,6 +237,14 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
   }
   NeighborGraph g = fromLists(lists);
   g.visit_order = order;
+  return g;
+}
+
+NestedKnnGraphs buildNestedKnnGraphs(const Eigen::Matrix3Xf& points, int k, int wide, int threads) {
+  NeighborhoodParams::knn(k).validate();
+  NeighborhoodParams::knn(wide).validate();
+  NestedKnnGraphs g;
+  searchKnn(points, std::max(k, wide), threads, g.wide, k, &g.narrow);
   return g;
 }
 

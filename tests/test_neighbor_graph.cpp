@@ -132,6 +132,18 @@ TEST(NeighborGraph, PrefixOfAWiderKnnGraphIsTheKnnGraph) {
   }
   EXPECT_EQ(wide.prefix(0).numEdges(), 0);
   EXPECT_EQ(wide.prefix(20).degree(3), 0);  // the NaN point
+  // The same two graphs from one search, on 1 and 2 threads.
+  for (int threads : {1, 2}) {
+    const NestedKnnGraphs both = buildNestedKnnGraphs(p, 20, 26, threads);
+    const NeighborGraph cut = wide.prefix(20);
+    EXPECT_EQ(both.wide.offsets, wide.offsets);
+    EXPECT_EQ(both.wide.indices, wide.indices);
+    EXPECT_EQ(both.wide.sq_dists, wide.sq_dists);
+    EXPECT_EQ(both.narrow.offsets, cut.offsets);
+    EXPECT_EQ(both.narrow.indices, cut.indices);
+    EXPECT_EQ(both.narrow.sq_dists, cut.sq_dists);
+    EXPECT_EQ(both.narrow.visit_order, wide.visit_order);
+  }
 }
 
 TEST(NeighborGraph, FewerPointsThanKAndDegenerateClouds) {

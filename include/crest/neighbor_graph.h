@@ -79,6 +79,14 @@ struct NeighborGraph {
 NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const NeighborhoodParams& params = {},
                                  int threads = 0);
 
+/// Two kNN graphs from one search: `wide` nearest and the first `k` of them, exactly what
+/// buildNeighborGraph(points, knn(wide)) and its prefix(k) give (computeCurvature's jets read
+/// the wider one, every other stage the k one), without a second pass over the rows.
+struct NestedKnnGraphs {
+  NeighborGraph wide, narrow;
+};
+NestedKnnGraphs buildNestedKnnGraphs(const Eigen::Matrix3Xf& points, int k, int wide, int threads = 0);
+
 /// Neighbours of an organized cloud (width x height, row-major) from the pixel window;
 /// NaN pixels are skipped, depth discontinuities cut. At most params.k nearest are kept
 /// (all in the window if k <= 0).
