@@ -296,40 +296,35 @@ NeighborGraph buildOrganizedNeighborGraph(const Eigen::Matrix3Xf& points, int wi
 }
 
 NeighborGraph NeighborGraph::symmetrized() const {
-  // Flat CSR buffers instead of one vector per point (n small allocations and their growth
-  // dominated this on large clouds). Rows get the same entries as before; the per-row sort on
-  // (distance, index) is a total order, so the result does not depend on the fill order.
+  // Row i of the closure is row i plus row i of missingReverse() (disjoint by construction), so
+  // its length is known before anything is written and every row is filled by one thread, in
+  // place: no scatter of every edge into a shared buffer, no de-duplication. Each row is sorted
+  // on (distance, index), a total order, so the result does not depend on how it was filled.
   const int n = size();
-  std::vector<std::int64_t> start(n + 1, 0);
-  for (int i = 0; i < n; ++i) {
-    start[i + 1] += offsets[i + 1] - offsets[i];
-    for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o) ++start[indices[o] + 1];
-  }
-  for (int i = 0; i < n; ++i) start[i + 1] += start[i];
-  std::vector<std::pair<float, int>> buf(start[n]);
-  std::vector<std::int64_t> fill(start.begin(), start.end() - 1);
-  for (int i = 0; i < n; ++i)
-    for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o) {
-      buf[fill[i]++] = {sq_dists[o], indices[o]};
-      buf[fill[indices[o]]++] = {sq_dists[o], i};
-    }
-  std::vector<std::int64_t> len(n);
-#pragma omp parallel for schedule(dynamic, 256)
-  for (int i = 0; i < n; ++i) {
-    const auto b = buf.begin() + start[i], e = buf.begin() + start[i + 1];
-    std::sort(b, e);
-    len[i] = std::unique(b, e, [](const auto& x, const auto& y) { return x.second == y.second; }) - b;
-  }
+  const NeighborGraph extra = missingReverse();
   NeighborGraph g;
   g.offsets.assign(n + 1, 0);
-  for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + len[i];
+  for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + degree(i) + extra.degree(i);
   g.indices.resize(g.offsets.back());
   g.sq_dists.resize(g.offsets.back());
-  for (int i = 0; i < n; ++i)
-    for (std::int64_t t = 0; t < len[i]; ++t) {
-      g.indices[g.offsets[i] + t] = buf[start[i] + t].second;
-      g.sq_dists[g.offsets[i] + t] = buf[start[i] + t].first;
+#pragma omp parallel
+  {
+    std::vector<std::pair<float, int>> row;
+#pragma omp for schedule(dynamic, 1024)
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = visit(pos);
+      row.clear();
+      for (std::int64_t o = offsets[i]; o < offsets[i + 1]; ++o) row.emplace_back(sq_dists[o], indices[o]);
+      for (std::int64_t o = extra.offsets[i]; o < extra.offsets[i + 1]; ++o)
+        row.emplace_back(extra.sq_dists[o], extra.indices[o]);
+      std::sort(row.begin(), row.end());
+      std::int64_t out = g.offsets[i];
+      for (const auto& [d, j] : row) {
+        g.indices[out] = j;
+        g.sq_dists[out++] = d;
+      }
     }
+  }
   g.visit_order = visit_order;
   return g;
 }

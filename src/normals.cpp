@@ -28,12 +28,12 @@ NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGr
   r.normals.setConstant(3, n, nan);
   r.surface_variation.setConstant(n, nan);
   r.valid.assign(n, 0);
-  // Morton order: neighbours of consecutive points share cache lines on a randomly ordered
-  // cloud; each point's result depends on that point only, so no bit changes.
-  const std::vector<int> order = mortonOrder(points);
+  // The graph's visit order (Morton order of a kNN build): neighbours of consecutive points share
+  // cache lines on a randomly ordered cloud; each point's result depends on that point only, so
+  // no bit changes.
 #pragma omp parallel for schedule(dynamic, 256) num_threads(detail::resolveThreads(threads))
   for (int pos = 0; pos < n; ++pos) {
-    const int i = order[pos];
+    const int i = graph.visit(pos);
     if (graph.degree(i) < min_neighbors || !points.col(i).allFinite()) continue;
     // Centred in double around p itself: float covariances of far-from-origin scans lose digits.
     const Eigen::Vector3d p = points.col(i).cast<double>();
