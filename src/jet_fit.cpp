@@ -422,10 +422,13 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // the focal and tensor estimators).
   JetParams prm = params;
   bool curv = params.curvature_scale || params.noisy_scale == JetParams::NoisyScale::Curvature;
-  if (!curv && params.noisy_scale == JetParams::NoisyScale::Auto)
-    curv = detail::medianNoiseRatio(field.residual, graph.meanSpacing()) > params.auto_noise_threshold;
+  const bool noisy_cloud = detail::medianNoiseRatio(field.residual, graph.meanSpacing()) > params.auto_noise_threshold;
+  if (!curv && params.noisy_scale == JetParams::NoisyScale::Auto) curv = noisy_cloud;
   prm.curvature_scale = curv;
-  const double point_threshold = curv ? params.curvature_noise_threshold : params.noise_threshold;
+  // A noisy cloud is noisy everywhere: refit every point whose residual shows noise at all (the
+  // first degree-4 jet on 26 samples amplifies even sigma = 0.005 x spacing into k errors of
+  // 0.1-0.2), not only those above noise_threshold.
+  const double point_threshold = curv || noisy_cloud ? params.curvature_noise_threshold : params.noise_threshold;
   // Stage 2: where the residual shows noise, the jet is refitted on a larger neighbourhood.
   // Default: K from the noise level alone (the curvature noise of a fit of radius r falls like
   // sigma * spacing / r^3) with a lower degree (less variance for the same radius); e, which is

@@ -2,10 +2,9 @@
 //   - Auto on a clean cloud (median first-jet residual / twice the mean nearest-neighbour
 //     distance <= auto_noise_threshold) is the Noise path bit for bit, Auto on a noisy cloud the
 //     Curvature path bit for bit;
-//   - low noise (sigma 0.01 and 0.03 x spacing, below the 0.2): the Noise path leaves
-//     most points on the first degree-4 jet of 26 samples (their eta is under noise_threshold
-//     0.02), whose k error is large; the Curvature path refits every point above
-//     curvature_noise_threshold 0.001.
+//   - low noise (sigma 0.01 and 0.03 x spacing, below the 0.2): on a noisy cloud every
+//     point above curvature_noise_threshold 0.001 is refitted (not only eta > 0.02), and the
+//     curvature-adapted K beats the Noise path's.
 // Metrics as in test_jet_accuracy (jet_accuracy_eval.h), 5,000 samples, seed 7.
 #include "jet_accuracy_eval.h"
 
@@ -78,19 +77,24 @@ TEST(JetScale, AutoIsTheCurvaturePathOnNoisyClouds) {
   EXPECT_FALSE(sameField(a.field, n.field));
 }
 
-TEST(JetScale, LowNoiseCurvaturePathRefitsWhatTheNoisePathLeaves) {
+TEST(JetScale, LowNoiseRefitsEveryNoisyPoint) {
   crest_test::printMetricsHeader();
-  // Measured (Auto) + ~10 %; the Noise path's figures are printed next to them:
-  //                   Noise k_max / k_min    Auto k_max / k_min
-  //   ellipsoid 0.01    0.154 / 0.472         0.037 / 0.038
-  //   ellipsoid 0.03    0.217 / 0.633         0.044 / 0.049
-  //   monge 0.01        0.456 / 0.460         0.059 / 0.068
-  //   monge 0.03        0.652 / 0.743         0.071 / 0.087
-  const struct { const char* name; double noise, k_max, k_min, e_max, e_min; } cases[] = {
-      {"ellipsoid", 0.01, 0.041, 0.042, 0.30, 0.34},
-      {"ellipsoid", 0.03, 0.049, 0.054, 0.35, 0.43},
-      {"monge", 0.01, 0.065, 0.075, 0.68, 0.15},
-      {"monge", 0.03, 0.078, 0.096, 0.71, 0.21}};
+  // A cloud whose noise ratio is above auto_noise_threshold has every point with eta >
+  // curvature_noise_threshold refitted, on both paths (before, the Noise path refitted only
+  // eta > noise_threshold 0.02 and kept the first degree-4 jet elsewhere). Measured + ~10 %:
+  //                   Noise k_max / k_min (before)   Noise (now)     Auto (Curvature path)
+  //   ellipsoid 0.01    0.154 / 0.472                 0.044 / 0.106   0.037 / 0.038
+  //   ellipsoid 0.03    0.217 / 0.633                 0.114 / 0.313   0.044 / 0.049
+  //   monge 0.01        0.456 / 0.460                 0.103 / 0.104   0.059 / 0.068
+  //   monge 0.03        0.652 / 0.743                 0.306 / 0.317   0.071 / 0.087
+  // The Noise path's K (noisy_neighbors x (eta / noise_threshold)^1.5, at least 26) was tuned at
+  // 0.2 x spacing and stays small here; the curvature-adapted K does not.
+  struct Bars { double k_max, k_min, e_max, e_min; };
+  const struct { const char* name; double noise; Bars noise_path, auto_path; } cases[] = {
+      {"ellipsoid", 0.01, {0.049, 0.117, 0.27, 0.94}, {0.041, 0.042, 0.30, 0.34}},
+      {"ellipsoid", 0.03, {0.125, 0.345, 0.51, 2.75}, {0.049, 0.054, 0.35, 0.43}},
+      {"monge", 0.01, {0.113, 0.115, 1.69, 0.245}, {0.065, 0.075, 0.68, 0.15}},
+      {"monge", 0.03, {0.336, 0.349, 4.87, 0.665}, {0.078, 0.096, 0.71, 0.21}}};
   for (const auto& c : cases) {
     const auto surf = crest::makeSurface(c.name);
     const crest::SurfaceSamples s = samples(c.name, c.noise, 0.0);
@@ -101,13 +105,17 @@ TEST(JetScale, LowNoiseCurvaturePathRefitsWhatTheNoisePathLeaves) {
     crest_test::printMetrics(label + " Noise", mn);
     crest_test::printMetrics(label + " Auto", ma);
     EXPECT_GT(cloudRatio(n), crest::JetParams{}.auto_noise_threshold) << label;
-    EXPECT_EQ(ma.invalid, 0) << label;
-    EXPECT_LE(ma.k_max, c.k_max) << label;
-    EXPECT_LE(ma.k_min, c.k_min) << label;
-    EXPECT_LE(ma.e_max, c.e_max) << label;
-    EXPECT_LE(ma.e_min, c.e_min) << label;
-    EXPECT_LE(3.0 * ma.k_pair, mn.k_pair) << label << ": Auto must beat the Noise path 3x on k";
-    EXPECT_GE(ma.outward, 0.99) << label;
+    const std::pair<const crest_test::JetMetrics*, const Bars*> runs[] = {{&mn, &c.noise_path}, {&ma, &c.auto_path}};
+    for (const auto& r : runs) {
+      const char* path = r.first == &mn ? " Noise" : " Auto";
+      EXPECT_EQ(r.first->invalid, 0) << label << path;
+      EXPECT_LE(r.first->k_max, r.second->k_max) << label << path;
+      EXPECT_LE(r.first->k_min, r.second->k_min) << label << path;
+      EXPECT_LE(r.first->e_max, r.second->e_max) << label << path;
+      EXPECT_LE(r.first->e_min, r.second->e_min) << label << path;
+      EXPECT_GE(r.first->outward, 0.99) << label << path;
+    }
+    EXPECT_LE(1.3 * ma.k_pair, mn.k_pair) << label << ": Auto must beat the Noise path on k";
   }
 }
 

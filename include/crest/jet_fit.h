@@ -120,10 +120,13 @@ struct JetParams {
   /// Auto's cloud threshold. Clean analytic clouds read <= 0.0011 (the rounded box's fillets;
   /// ellipsoid, torus, Monge ~ 1e-5); noise 0.005 x spacing reads 0.004, 0.01 reads 0.008.
   double auto_noise_threshold = 0.003;
-  /// Per-point threshold of the Curvature path (used instead of noise_threshold): the first
-  /// degree-4 jet on 26 samples amplifies noise so much that even sigma = 0.005-0.03 x spacing,
-  /// whose eta falls below 0.02, costs k errors of 0.2-0.9 (5k ellipsoid, k_min) that the
-  /// curvature-adapted refit brings to ~0.03-0.05. Clean clouds' eta: p99 <= 0.0004 (ellipsoid).
+  /// Per-point threshold (used instead of noise_threshold) of the Curvature path, and of the
+  /// Noise path on a noisy cloud (ratio > auto_noise_threshold, whatever noisy_scale says): the
+  /// first degree-4 jet on 26 samples amplifies noise so much that even sigma = 0.005-0.03 x
+  /// spacing, whose eta falls below 0.02, costs k errors of 0.2-0.9 (5k ellipsoid, k_min); the
+  /// curvature-adapted refit brings them to ~0.04-0.05, the Noise path's to 0.1-0.3
+  /// (tests/test_jet_scale). Clean clouds' eta: p99 <= 0.0004 (ellipsoid); a clean cloud stays
+  /// on noise_threshold, so its output does not change.
   double curvature_noise_threshold = 0.001;
   int scale_degree = 2;
   int pilot_neighbors = 104;
