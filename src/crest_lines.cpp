@@ -73,6 +73,9 @@ void CrestLineParams::validate() const {
   req(significance_plateau >= 0.0f && significance_plateau <= 10.0f, "significance_plateau", "in [0, 10]");
   req(significance_rise >= 0.0f && significance_rise <= 10.0f, "significance_rise", "in [0, 10]");
   req(significance_centring >= 0.0f && significance_centring <= 0.5f, "significance_centring", "in [0, 0.5]");
+  req(significance_predicted_noise >= 0.0f && significance_predicted_noise <= 10.0f, "significance_predicted_noise",
+      "in [0, 10]");
+  req(significance_length_floor > 0.0f && significance_length_floor <= 1.0f, "significance_length_floor", "in (0, 1]");
   req(significance_scales >= 1 && significance_scales <= 3, "significance_scales", "in [1, 3]");
   req(region_radius >= 0.0f && region_center.allFinite(), "region_radius", ">= 0 with a finite center");
   req(region_top_fraction > 0.0f && region_top_fraction <= 1.0f, "region_top_fraction", "in (0, 1]");
@@ -215,7 +218,8 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
   t0 = Clock::now();
   const bool use_significance = params.threshold_mode == CrestThresholdMode::Auto && params.significance_min > 0.0f;
   Eigen::MatrixXf significance;
-  if (use_significance) significance = crestSignificance(points, field, cp, params, &rep.noise_k);
+  Eigen::VectorXf fit_radius;
+  if (use_significance) significance = crestSignificance(points, field, cp, params, &rep.noise_k, &fit_radius);
   rep.significance_min = use_significance ? params.significance_min : 0.0;
   rep.stage_seconds.push_back({"significance", since(t0)});
 
@@ -253,7 +257,21 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
         }
         if (len > 0.0) best = std::max(best, zs / len);
       }
-      significant[l] = best >= params.significance_min;
+      // About L / rho independent estimates along the line (rho: the fits' radius).
+      double bar = params.significance_min;
+      if (params.significance_length_floor < 1.0f) {
+        std::vector<float> rho;
+        double length = 0.0;
+        for (std::size_t i = 0; i < p.size(); ++i) {
+          if (std::isfinite(fit_radius[p[i]])) rho.push_back(fit_radius[p[i]]);
+          if (i + 1 < p.size()) length += (cp.position.col(p[i]) - cp.position.col(p[i + 1])).norm();
+        }
+        if (!rho.empty()) {
+          const double r = quantile(rho, 0.5);
+          if (r > 0.0) bar = std::max(params.significance_length_floor * bar, bar / std::sqrt(std::max(1.0, length / r)));
+        }
+      }
+      significant[l] = best >= bar;
     }
     // Hysteresis along the feature: a line with an end within the gap-jumping distance of a
     // significant line of its type continues that feature (a short piece cut off at a box
@@ -455,6 +473,8 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"significance_plateau", params.significance_plateau},
                     {"significance_rise", params.significance_rise},
                     {"significance_centring", params.significance_centring},
+                    {"significance_predicted_noise", params.significance_predicted_noise},
+                    {"significance_length_floor", params.significance_length_floor},
                     {"significance_scales", params.significance_scales},
                     {"region_radius", params.region_radius},
                     {"region_top_fraction", params.region_top_fraction}};

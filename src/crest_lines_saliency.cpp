@@ -109,11 +109,12 @@ float medianOf(std::vector<float>& v) {
 }  // namespace
 
 Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const CurvatureField& field, const CrestPoints& cp,
-                                  const CrestLineParams& params, double* noise_k) {
+                                  const CrestLineParams& params, double* noise_k, Eigen::VectorXf* fit_radius) {
   const int m = cp.size(), n = static_cast<int>(points.cols()), scales = params.significance_scales;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   Eigen::MatrixXf z = Eigen::MatrixXf::Constant(scales, m, nan);
   if (noise_k) *noise_k = 0.0;
+  if (fit_radius) fit_radius->setConstant(m, nan);
   if (m == 0) return z;
   std::vector<float> sp;
   for (int i = 0; i < m; ++i)
@@ -133,11 +134,12 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
       if (by_curvature) wide.insert(points.col(j), j);
     }
   const int threads = detail::resolveThreads(params.threads);
+  const bool has_sk = field.sigma_k_max.size() == n && field.sigma_k_min.size() == n;
   std::vector<float> sigma1(m, nan);
 #pragma omp parallel num_threads(threads)
   {
     struct Near {
-      float s, l, k, d2;
+      float s, l, k, d2, sk, res;
     };
     std::vector<Near> near;
     std::vector<float> res, level[3];
@@ -154,7 +156,8 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
           const Eigen::Vector3f r = points.col(j) - x;
           const float d2 = r.squaredNorm();
           if (d2 > rmax * rmax) return;
-          near.push_back({r.dot(a), r.dot(d), ridge ? field.k_max[j] : -field.k_min[j], d2});
+          near.push_back({r.dot(a), r.dot(d), ridge ? field.k_max[j] : -field.k_min[j], d2,
+                          has_sk ? (ridge ? field.sigma_k_max[j] : field.sigma_k_min[j]) : nan, field.residual[j]});
         });
       };
       // One window of radius R over `near`: levels, noise, z (NaN when it cannot be measured).
@@ -249,6 +252,18 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
           res.push_back(static_cast<float>(std::abs(q.k - (c(0) + c(1) * q.s / R + c(2) * q.l / R))));
         }
         w.sigma = 1.4826f * medianOf(res);
+        // The estimator's predicted std of k (jets: the fit covariance), where it has one. Fits
+        // of neighbouring points share most samples, so their errors are correlated: where they
+        // vary smoothly over the window (JetParams::curvature_scale: ~400 samples per fit), the
+        // flank residuals understate how far a whole flank's median can move, and noise ridges
+        // look like crests. The unit is the larger of the two: the local spread still covers what
+        // the covariance does not (bias varying along the surface, model error).
+        if (params.significance_predicted_noise > 0.0f && has_sk) {
+          res.clear();
+          for (const Near& q : near)
+            if (q.d2 <= R2 && std::abs(q.s) >= 0.5f * R && w.used[q.s > 0.0f] && std::isfinite(q.sk)) res.push_back(q.sk);
+          if (res.size() >= 3) w.sigma = std::max(w.sigma, params.significance_predicted_noise * medianOf(res));
+        }
         // Exact fields: sigma 0, a genuine crest is infinitely significant (capped: finite sums).
         w.z = w.sigma > 0.0f ? static_cast<float>(std::clamp(w.drop / w.sigma, -1e6, 1e6)) : (w.drop > 0.0 ? 1e6f : 0.0f);
         if (!w.centred) w.z = std::min(w.z, 0.0f);
@@ -263,6 +278,17 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
           sigma1[i] = w.sigma;
         }
         z(sc, i) = w.z;
+      }
+      if (fit_radius && has_sk) {
+        // The fits' radius, from their own numbers: a quadratic fit of K samples (uniform disk of
+        // radius rho = sqrt(K / (pi density)), density = 1 / (4 h^2) for mean nearest-neighbour
+        // distance h) with residual scale s has sd(k) = sqrt(72 / K) s / rho^2, so
+        // K = (6.67 s / (h^2 sd(k)))^(2/3). Median over the window.
+        res.clear();
+        for (const Near& q : near)
+          if (q.d2 <= r1 * r1 && std::isfinite(q.sk) && q.sk > 0.0f && std::isfinite(q.res) && q.res > 0.0f)
+            res.push_back(std::pow(6.67f * q.res / (h * h * q.sk), 2.0f / 3.0f));
+        if (res.size() >= 3) (*fit_radius)[i] = 1.13f * std::sqrt(medianOf(res)) * h;
       }
       // A rounded crest wider than the window: both flanks level with the line (a plateau of
       // k; a one-sided drop is a crest's slope, not a plateau). The window grows to

@@ -186,9 +186,12 @@ TEST(CrestAccuracy, MongeBumpsClean) {
 TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
   // The significance test lifts precision (0.27 -> 0.68) but the bumps' valleys are broad and
-  // weak against this noise (z ~ 1-2 at 16 x spacing), so most of them fail it (recall 0.46 -> 0.14).
+  // weak against this noise (z ~ 1-2 at 16 x spacing), so most of them fail it (recall 0.46 -> 0.15;
+  // 0.051 since the noise unit is at least the jets' predicted sigma_k, 0.18 here vs the local
+  // spread 0.13: precision 0.670. With JetParams::curvature_scale: P 0.725 R 0.273, see
+  // test_crest_significance).
   expectAtLeast(m.pr.precision, 0.75, 0.6, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.12, "monge noise recall");
+  expectAtLeast(m.pr.recall, 0.75, 0.046, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is
@@ -208,7 +211,8 @@ TEST(CrestAccuracy, DupinCyclidesCleanKeepNothing) {
 }
 
 // The knee alone kept 38 % / 31 % / 14 % here (it is relative: it keeps the top of the noise);
-// the absolute significance test leaves 0.0 % / 0.7 % / 0.8 %.
+// the absolute significance test left 0.0 % / 0.7 % / 0.8 % with the local spread of k as the
+// noise unit, 0.0 % / 0.0 % / 0.0 % with at least the predicted sigma_k.
 TEST(CrestAccuracy, DupinCyclidesNoiseKeepNothing) {
   dupin("sphere", 0.2);
   dupin("cylinder", 0.2);

@@ -121,6 +121,17 @@ struct CrestLineParams {
                                      ///< within |s| < R / 2) lies farther than this x R off it gets z <= 0:
                                      ///< of the parallel lines on a plateau of k only the middle one counts
                                      ///< (0 = off)
+  float significance_predicted_noise = 1.0f; ///< the noise unit is the larger of the local spread of k and this
+                                     ///< x the median predicted std of k (CurvatureField::sigma_k_*, jets) of
+                                     ///< the flank points; where the estimator gives none (NaN: tensor, focal)
+                                     ///< or 0: the local spread alone. With JetParams::curvature_scale the
+                                     ///< local spread alone let 24 % / 6.6 % of the noisy sphere / cylinder
+                                     ///< lines through (now 0 %)
+  float significance_length_floor = 1.0f; ///< a line of length L whose fits have radius rho (inferred from
+                                     ///< sigma_k; neighbouring fits are correlated, so a line holds about
+                                     ///< L / rho independent estimates) needs mean z >= significance_min /
+                                     ///< sqrt(max(1, L / rho)), but at least this x significance_min (1 = no
+                                     ///< length allowance)
   int significance_scales = 1;       ///< windows R, 2R, .. (1-3), the line takes its best scale. 1: a
                                      ///< second scale (32 x spacing) lets broad weak crests through but
                                      ///< also broad false ones (20k clean Monge precision 0.95 -> 0.89)
@@ -252,7 +263,10 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
 /// the median crest curvature k (k_max for ridges, -k_min for valleys) of those with |s| <= R / 4,
 /// m_side the median k on each side (R / 2 <= |s| <= R), where a plane k ~ a + b s + c l (l along
 /// the crest) is also fitted; the noise sigma is 1.4826 x the median absolute residual of the two
-/// side fits (the local spread of k that the fit does not explain: estimation noise). Then
+/// side fits (the local spread of k that the fit does not explain: estimation noise), or, if
+/// larger, significance_predicted_noise x the median predicted std of k of the flank points
+/// (CurvatureField::sigma_k_*, where finite: jets; correlated errors of neighbouring fits that
+/// vary smoothly over the window do not show in the local spread). Then
 /// z = min over the sides (k_on - m_side) / sigma: how many noise units the crest stands above
 /// BOTH flanks. On a Dupin cyclide (every point a ridge, none salient) k is constant across any
 /// line and z is noise; on a genuine crest it grows with the feature. Rounded crests wider than
@@ -264,9 +278,12 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
 /// significance_centring x R beside it (and whose small window z is below the bar) gets -inf,
 /// which drops it from the kept lines. Columns: scales 1..n at radius R, 2R, ..; a side with
 /// fewer than 3 points is skipped (boundaries), none: NaN.
-/// Returns n x C; `noise_k` (optional) receives the median sigma at the first scale.
+/// Returns n x C; `noise_k` (optional) receives the median sigma at the first scale;
+/// `fit_radius` (optional, size C) the radius of the estimator's fits around each crest point,
+/// inferred from sigma_k and the fit residual (NaN without sigma_k).
 Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const CurvatureField& field, const CrestPoints& cp,
-                                  const CrestLineParams& params = {}, double* noise_k = nullptr);
+                                  const CrestLineParams& params = {}, double* noise_k = nullptr,
+                                  Eigen::VectorXf* fit_radius = nullptr);
 
 /// The sorted-curve knee: values sorted ascending against rank in [0, 1]; in the upper half, a
 /// coarse-to-fine search for the first segment whose slope exceeds `slope_ratio` times the
