@@ -2,7 +2,10 @@
 // bare kNN pass and PCL's NormalEstimationOMP + PrincipalCurvaturesEstimation on the same cloud
 // and the same k. Everything is measured in one run and printed as ratios to the kNN pass.
 //
-//   bench_curvature [points = 1000000] [k = 20] [file = /tmp/crest_bench_curvature.ply]
+//   bench_curvature [points = 1000000] [k = 20] [file = /tmp/crest_bench_curvature.ply] [reorder = 1]
+//
+// reorder 0 runs the pipeline on the cloud as given (CurvatureParams::reorder off), to measure
+// what the Morton reordering buys in the same conditions.
 //
 // The cloud: clean uniform samples of the analytic ellipsoid (semi-axes 1.5, 1, 0.6) in the
 // sampler's (random) order, written as binary PLY so "read" is a real file read.
@@ -46,6 +49,7 @@ int main(int argc, char** argv) {
   const int n = argc > 1 ? std::atoi(argv[1]) : 1000000;
   const int k = argc > 2 ? std::atoi(argv[2]) : 20;
   const std::string file = argc > 3 ? argv[3] : "/tmp/crest_bench_curvature.ply";
+  const bool reorder = argc > 4 ? std::atoi(argv[4]) != 0 : true;
   if (n < 100 || k < 3) {
     std::fprintf(stderr, "usage: bench_curvature [points >= 100] [k >= 3] [file.ply]\n");
     return 2;
@@ -59,7 +63,8 @@ int main(int argc, char** argv) {
     d.points = s.points;
     crest::writeSurface(file, d);
   }
-  std::printf("cloud: %d samples of the ellipsoid (1.5, 1, 0.6) in random order, k = %d, %s\n", n, k, file.c_str());
+  std::printf("cloud: %d samples of the ellipsoid (1.5, 1, 0.6) in random order, k = %d, %s, pipeline reorder %s\n", n, k,
+              file.c_str(), reorder ? "on" : "off");
 
   Times t[3];
   crest::CurvatureField fields[3];
@@ -75,6 +80,7 @@ int main(int argc, char** argv) {
     crest::CurvatureParams cp;
     cp.neighborhood = crest::NeighborhoodParams::knn(k);
     cp.threads = threads;
+    cp.reorder = reorder;
     crest::CurvatureInput in;
     in.points = &d.points;
     crest::CurvatureResult r = crest::computeCurvature(in, cp);
