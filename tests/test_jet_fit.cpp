@@ -230,6 +230,14 @@ TEST(JetKernel, PivotedLdltMatchesEigenLdlt) {
       EXPECT_LE((x - xr).norm(), tol * xr.norm()) << c;
       EXPECT_LE((A * x - rhs).norm(), (c == 0 ? 1e-10 : 1e-6) * rhs.norm()) << c;
     }
+    // The 3 x 3 inverse block behind sigma_k (forward substitutions only) is that of the
+    // pseudo-inverse the full solves give, for every position of the block.
+    const Mat inv = ours.inverse();
+    for (int first = 0; first + 3 <= 15; first += 3) {
+      const Eigen::Matrix3d blk = ours.inverseBlock3(first);
+      const Eigen::Matrix3d ref_blk = inv.block(first, first, 3, 3);
+      EXPECT_LE((blk - ref_blk).norm(), 1e-9 * ref_blk.norm() + 1e-300) << c << " block " << first;
+    }
   }
 }
 

@@ -215,6 +215,36 @@ struct PivotedLdlt {
     for (int k = M - 1; k >= 0; --k) std::swap(x[k], x[t[k]]);
     return x;
   }
+  /// Rows / columns first..first+2 of the inverse (the pseudo-inverse of D as in solve), from
+  /// forward substitutions only: with y = L^-1 Q e (Q the pivoting), e_a^T A^-1 e_b = y_a^T
+  /// D^-1 y_b, and y is zero above the pivoted position of e, so each costs (M - p)^2 / 2
+  /// instead of the M^2 + swaps of a full solve.
+  Eigen::Matrix3d inverseBlock3(int first) const {
+    double y[3][M];
+    int start[3];
+    for (int a = 0; a < 3; ++a) {
+      double* x = y[a];
+      for (int k = 0; k < M; ++k) x[k] = k == first + a ? 1.0 : 0.0;
+      for (int k = 0; k < M; ++k) std::swap(x[k], x[t[k]]);
+      int p = 0;
+      while (p < M && x[p] == 0.0) ++p;
+      start[a] = p;
+      for (int i = p + 1; i < M; ++i) {
+        double sum = 0.0;
+        for (int j = p; j < i; ++j) sum += L(i, j) * x[j];
+        x[i] -= sum;
+      }
+    }
+    Eigen::Matrix3d c;
+    for (int a = 0; a < 3; ++a)
+      for (int b = a; b < 3; ++b) {
+        double sum = 0.0;
+        for (int k = std::max(start[a], start[b]); k < M; ++k)
+          if (std::abs(L(k, k)) > std::numeric_limits<double>::min()) sum += y[a][k] * y[b][k] / L(k, k);
+        c(a, b) = c(b, a) = sum;
+      }
+    return c;
+  }
   Mat inverse() const {
     Mat inv;
     for (int c = 0; c < M; ++c) inv.col(c) = solve(Vec::Unit(c));
@@ -331,13 +361,13 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   f.condition = dmin > 0.0 ? std::sqrt(dmax / dmin) : INFINITY;
   if (want_cov) f.cov = ldlt.inverse();
   if (want_cov2)
-    for (int a = 0; a < 3; ++a) f.cov2.col(a) = ldlt.solve(Vec::Unit(3 + a)).template segment<3>(3);
+    f.cov2 = ldlt.inverseBlock3(3);
   f.ok = true;
   return f;
 }
 
 /// irlsFitFixed for m = 6, 10 or 15 coefficients (degree 2, 3, 4).
-/// want_cov2: fill PolyFit::cov2 (3 solves with the factorisation at hand).
+/// want_cov2: fill PolyFit::cov2 (3 forward substitutions with the factorisation at hand).
 inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov, bool want_cov2 = false) {
   switch (m) {
     case 6: return irlsFitFixed<6>(ws, n, prm, want_cov, want_cov2);
