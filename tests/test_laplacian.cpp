@@ -322,7 +322,7 @@ TEST(Laplacian, SpectrumOfSphereMatchesSphericalHarmonics) {
 // The Sharp-Crane style alternative (LaplacianParams::Weights::DelaunayFan: cotan weights of the
 // local tangent-plane Delaunay fans, symmetrised, mass = fan area / 3) through the same tests.
 crest::LaplacianParams fanParams() {
-  auto p = serialParams();
+  auto p = tableParams();  // its 80k table too; results do not depend on the thread count
   p.weights = crest::LaplacianParams::Weights::DelaunayFan;
   return p;
 }

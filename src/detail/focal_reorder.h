@@ -110,15 +110,11 @@ inline NeighborGraph relabelGraph(const NeighborGraph& graph, const VisitOrder& 
   return g;
 }
 
-/// graph.missingReverse() of a relabelled graph (the same edges: j -> i for every edge i -> j
-/// whose mirror is not in row j, found the same way, among j's neighbours at the same squared
-/// distance), each row sorted into increasing old label of i: the order missingReverse() gives
-/// on the original graph (its rows run in increasing source label), so that the Laplacian rows
-/// sum their neighbours in the same order as without relabelling. Written here rather than
-/// re-sorting missingReverse()'s rows: on the relabelled graph the mirror search reads nearby
-/// rows, and the scatter into rows runs in parallel (row order is fixed by the final sort).
-inline NeighborGraph missingReverseInOrder(const NeighborGraph& graph, const VisitOrder& v, int threads) {
-  if (v.identity) return graph.missingReverse();
+/// The edges of graph.missingReverse() (j -> i for every edge i -> j whose mirror is not in row
+/// j, found the same way: i among j's neighbours at the same squared distance), found in
+/// parallel over row blocks; each row's edges in increasing i. Unlike missingReverse() no serial
+/// pass over every edge.
+inline NeighborGraph missingReverseUnsorted(const NeighborGraph& graph, int threads) {
   const int n = graph.size();
   // Per block of rows, the missing edges (target j, source i, squared distance).
   struct Edge {
@@ -138,22 +134,19 @@ inline NeighborGraph missingReverseInOrder(const NeighborGraph& graph, const Vis
         const int j = graph.indices[o];
         const float* b = graph.sq_dists.data() + graph.offsets[j];
         const float* e = graph.sq_dists.data() + graph.offsets[j + 1];
-        // i among j's neighbours at the same squared distance (a branch-free scan of the short
-        // row: what missingReverse's equal_range search finds on rows sorted by distance).
+        // i among j's neighbours at the same squared distance (rows are sorted by distance).
         bool present = false;
         const float sq = graph.sq_dists[o];
         if (b != e && !(sq > e[-1])) {
-          const int* idx = graph.indices.data() + graph.offsets[j];
-          const std::int64_t len = e - b;
-          int hit = 0;
-          for (std::int64_t q = 0; q < len; ++q) hit |= (idx[q] == i) & (b[q] == sq);
-          present = hit != 0;
+          const auto range = std::equal_range(b, e, sq);
+          for (const float* q = range.first; q != range.second && !present; ++q)
+            present = graph.indices[graph.offsets[j] + (q - b)] == i;
         }
         if (!present) list.push_back({j, i, graph.sq_dists[o]});
       }
     }
   }
-  // Rows: counts, then each block's edges appended (any order: every row is sorted below).
+  // Rows: counts, then each block's edges appended (blocks in order: sources increase).
   for (int blk = 0; blk < blocks; ++blk)
     for (const Edge& e : found[blk]) ++count[e.target + 1];
   NeighborGraph extra;
@@ -168,6 +161,17 @@ inline NeighborGraph missingReverseInOrder(const NeighborGraph& graph, const Vis
       extra.indices[f] = e.source;
       extra.sq_dists[f] = e.sq_dist;
     }
+  return extra;
+}
+
+/// missingReverseUnsorted() of a relabelled graph, each row sorted into increasing old label
+/// of i: the order missingReverse() gives on the original graph (its rows run in increasing
+/// source label), so that the Laplacian rows sum their neighbours in the same order as without
+/// relabelling.
+inline NeighborGraph missingReverseInOrder(const NeighborGraph& graph, const VisitOrder& v, int threads) {
+  if (v.identity) return graph.missingReverse();
+  NeighborGraph extra = missingReverseUnsorted(graph, threads);
+  const int n = graph.size();
 #pragma omp parallel for schedule(dynamic, 4096) num_threads(threads)
   for (int j = 0; j < n; ++j) {
     const std::int64_t b = extra.offsets[j], e = extra.offsets[j + 1];
