@@ -5,7 +5,7 @@
 // Usage: bench_crest_lines [points=1000000] [surface=ellipsoid] [threads=0]
 // Environment (optional, to compare settings of the auto threshold's significance test):
 // SIGMIN (significance_min, 0 = off), SIGR (significance_radius), SIGSC (significance_scales);
-// CGAP (max_collinear_gap, 0 = the paper's gap rule alone).
+// CGAP (max_collinear_gap), SGAP (max_straight_gap); both 0: the paper's gap rule alone.
 #include <crest/analytic_surface.h>
 #include <crest/crest_lines.h>
 #include <crest/curvature.h>
@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   if (std::getenv("SIGR")) lp.significance_radius = std::atof(std::getenv("SIGR"));
   if (std::getenv("SIGSC")) lp.significance_scales = std::atoi(std::getenv("SIGSC"));
   if (std::getenv("CGAP")) lp.max_collinear_gap = std::atof(std::getenv("CGAP"));
+  if (std::getenv("SGAP")) lp.max_straight_gap = std::atof(std::getenv("SGAP"));
   lp.threads = threads;
   t0 = Clock::now();
   const crest::CrestLines cl = crest::extractCrestLines(ss.points, cr.graph, cr.field, lp);

@@ -55,6 +55,8 @@ void CrestLineParams::validate() const {
       "collinear_gap_deg", "in (0, min(gap_alpha_deg, gap_beta_deg)]");
   req(collinear_gap_gamma_deg > 0.0f && collinear_gap_gamma_deg <= gap_gamma_deg, "collinear_gap_gamma_deg",
       "in (0, gap_gamma_deg]");
+  req(max_straight_gap >= 0.0f, "max_straight_gap", ">= 0");
+  req(straight_gap_offset > 0.0f, "straight_gap_offset", "> 0");
   req(end_direction_length > 0.0f, "end_direction_length", "> 0");
   req(std::isfinite(threshold_value) && threshold_value >= 0.0, "threshold_value", "finite and >= 0");
   req(saliency_curv_weight >= 0.0f && saliency_var_weight >= 0.0f, "saliency_*_weight", ">= 0");
@@ -457,6 +459,8 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"max_collinear_gap", params.max_collinear_gap},
                     {"collinear_gap_deg", params.collinear_gap_deg},
                     {"collinear_gap_gamma_deg", params.collinear_gap_gamma_deg},
+                    {"max_straight_gap", params.max_straight_gap},
+                    {"straight_gap_offset", params.straight_gap_offset},
                     {"threshold_value", params.threshold_value},
                     {"saliency_curv_weight", params.saliency_curv_weight},
                     {"saliency_var_weight", params.saliency_var_weight},

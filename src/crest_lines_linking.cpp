@@ -179,9 +179,10 @@ std::vector<CrestPolyline> linkOneType(const Eigen::Matrix3Xf& x, const Eigen::M
     // Longer jumps only between collinear ends: both end directions and both crest directions
     // within collinear_gap_deg of the jump, the end directions within collinear_gap_gamma_deg
     // of each other (a curve bending by more cannot be bridged that far without guessing).
-    const float reach = std::max(gap, prm.max_collinear_gap * h);
+    const float reach = std::max(gap, std::max(prm.max_collinear_gap, prm.max_straight_gap) * h);
     const float cc = static_cast<float>(std::cos(prm.collinear_gap_deg * kPi / 180.0));
     const float ccg = static_cast<float>(std::cos(prm.collinear_gap_gamma_deg * kPi / 180.0));
+    const float collinear = prm.max_collinear_gap * h, offset = prm.straight_gap_offset * h;
     const float end_len = prm.end_direction_length * h;
     std::vector<int> ends;
     for (int v = 0; v < m; ++v)
@@ -208,9 +209,17 @@ std::vector<CrestPolyline> linkOneType(const Eigen::Matrix3Xf& x, const Eigen::M
         const float l = d.norm();
         if (!(l > 0.0f) || l > reach) return;
         const Eigen::Vector3f dn = d / l;
-        const bool ok = l <= gap ? u[i].dot(dn) > ca && u[j].dot(-dn) > cb && u[i].dot(-u[j]) > cg
-                                 : u[i].dot(dn) > cc && u[j].dot(-dn) > cc && u[i].dot(-u[j]) > ccg &&
-                                       std::abs(dir.col(ends[i]).dot(dn)) > cc && std::abs(dir.col(ends[j]).dot(dn)) > cc;
+        bool ok;
+        if (l <= gap) {
+          ok = u[i].dot(dn) > ca && u[j].dot(-dn) > cb && u[i].dot(-u[j]) > cg;
+        } else {
+          // Beyond max_collinear_gap, the farther the jump, the closer to the line: the end and
+          // crest directions may point at most straight_gap_offset x spacing to the side of the
+          // other end.
+          const float co = l <= collinear ? cc : std::max(cc, l / std::sqrt(l * l + offset * offset));
+          ok = u[i].dot(dn) > co && u[j].dot(-dn) > co && u[i].dot(-u[j]) > ccg &&
+               std::abs(dir.col(ends[i]).dot(dn)) > co && std::abs(dir.col(ends[j]).dot(dn)) > co;
+        }
         if (ok) jumps.push_back({l, static_cast<int>(i), j});
       });
     std::sort(jumps.begin(), jumps.end(),

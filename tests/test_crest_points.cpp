@@ -466,19 +466,25 @@ int piecesOf(const crest::CrestPoints& cp, const CrestLineParams& p = {}) {
 
 // Up to max_gap (8 spacings) the paper's angles (alpha, beta < 60 deg, gamma < 90 deg); beyond,
 // up to max_collinear_gap (12), only collinear ends: end and crest directions within 15 deg of
-// the jump, end directions within 20 deg of each other.
+// the jump, end directions within 20 deg of each other; up to max_straight_gap (24), end and
+// crest directions within atan(2 / length).
 TEST(CrestGaps, CollinearEndsJumpFartherThanMaxGap) {
   EXPECT_EQ(piecesOf(twoRuns(7.5f, 40.0f, 0.0f)), 1);   // short jump: the paper's angles allow 40 deg
   EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 0.0f)), 1);   // collinear, 10 spacings
   EXPECT_EQ(piecesOf(twoRuns(11.9f, 0.0f, 0.0f)), 1);
-  EXPECT_EQ(piecesOf(twoRuns(12.5f, 0.0f, 0.0f)), 2);   // beyond max_collinear_gap
+  // 12 to 24 spacings (max_straight_gap): within atan(2 / length) of the jump.
+  EXPECT_EQ(piecesOf(twoRuns(20.0f, 0.0f, 0.0f)), 1);
+  EXPECT_EQ(piecesOf(twoRuns(20.0f, 0.0f, 1.0f)), 1);   // 2.9 deg < atan(2 / 20) = 5.7 deg
+  EXPECT_EQ(piecesOf(twoRuns(20.0f, 0.0f, 3.0f)), 2);   // 8.5 deg
+  EXPECT_EQ(piecesOf(twoRuns(20.0f, 8.0f, 0.0f)), 2);   // bent 8 deg
+  EXPECT_EQ(piecesOf(twoRuns(25.0f, 0.0f, 0.0f)), 2);   // beyond max_straight_gap
   EXPECT_EQ(piecesOf(twoRuns(10.0f, 25.0f, 0.0f)), 2);  // bent by 25 deg > 20 deg (gamma)
   EXPECT_EQ(piecesOf(twoRuns(10.0f, 10.0f, 0.0f)), 1);  // bent by 10 deg: kept
   // Parallel but offset sideways: the jump leaves the crest direction by atan(3.5 / 10) = 19 deg.
   EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 3.5f)), 2);
   EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 1.0f)), 1);   // 5.7 deg
   CrestLineParams off;
-  off.max_collinear_gap = 0.0f;  // the paper's rule alone
+  off.max_collinear_gap = off.max_straight_gap = 0.0f;  // the paper's rule alone
   EXPECT_EQ(piecesOf(twoRuns(10.0f, 0.0f, 0.0f), off), 2);
   EXPECT_EQ(piecesOf(twoRuns(7.5f, 0.0f, 0.0f), off), 1);
   CrestLineParams bad;

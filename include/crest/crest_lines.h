@@ -88,6 +88,11 @@ struct CrestLineParams {
   float collinear_gap_deg = 15.0f;     ///< for those: both end directions and both crest directions within
                                        ///< this angle of the jump
   float collinear_gap_gamma_deg = 20.0f; ///< and the two end directions within this angle of each other
+  float max_straight_gap = 24.0f;      ///< beyond max_collinear_gap, jumps up to this (x spacing) between
+                                       ///< ends aligned within atan(straight_gap_offset / length) (<=
+                                       ///< max_collinear_gap: off). 1M ellipsoid: the rim's last gap, 20
+                                       ///< spacings (alpha 4, beta 5 deg), closes
+  float straight_gap_offset = 2.0f;    ///< x spacing: 9.5 deg at 12 spacings, 5.7 deg at 20
   // ---- filtering
   CrestThresholdMode threshold_mode = CrestThresholdMode::Auto;
   double threshold_value = 0.0;      ///< for T1 / T2 / Length modes
