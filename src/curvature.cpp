@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <omp.h>
+#include "detail/relabel.h"
 #include "detail/threads.h"
 
 namespace crest {
@@ -36,81 +37,18 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Columns (entries) picked by `from`: out[t] = m[from[t]]. Parallel, each output written once.
-template <typename M>
-M gathered(const M& m, const std::vector<int>& from, int threads) {
-  M out(m.rows(), static_cast<Eigen::Index>(from.size()));
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (int t = 0; t < static_cast<int>(from.size()); ++t) out.col(t) = m.col(from[t]);
-  return out;
-}
-Eigen::VectorXf gathered(const Eigen::VectorXf& v, const std::vector<int>& from, int threads) {
-  Eigen::VectorXf out(static_cast<Eigen::Index>(from.size()));
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (int t = 0; t < static_cast<int>(from.size()); ++t) out[t] = v[from[t]];
-  return out;
-}
-std::vector<std::uint8_t> gathered(const std::vector<std::uint8_t>& v, const std::vector<int>& from) {
-  std::vector<std::uint8_t> out(from.size());
-  for (std::size_t t = 0; t < from.size(); ++t) out[t] = v[from[t]];
-  return out;
-}
-
-// The graph of the reordered cloud in input numbering: row i is row rank[i], its entries
-// renamed through order (order[new] = old, rank[old] = new). Distances and their order are
-// kept, so rows stay sorted by distance. visit_order becomes the Morton order itself.
-NeighborGraph inInputOrder(const NeighborGraph& g, const std::vector<int>& order, const std::vector<int>& rank,
-                           int threads) {
-  const int n = g.size();
-  NeighborGraph out;
-  out.offsets.resize(n + 1);
-  out.offsets[0] = 0;
-  for (int i = 0; i < n; ++i) out.offsets[i + 1] = out.offsets[i] + g.degree(rank[i]);
-  out.indices.resize(out.offsets.back());
-  out.sq_dists.resize(out.offsets.back());
-#pragma omp parallel for schedule(dynamic, 1024) num_threads(threads)
-  for (int i = 0; i < n; ++i) {
-    const int r = rank[i];
-    std::int64_t o = out.offsets[i];
-    for (std::int64_t e = g.offsets[r]; e < g.offsets[r + 1]; ++e, ++o) {
-      out.indices[o] = order[g.indices[e]];
-      out.sq_dists[o] = g.sq_dists[e];
-    }
-  }
-  out.visit_order = order;
-  return out;
-}
-
-// Restoring must move every field: a member added to CurvatureField or NormalResult has to be
-// added to restored() too.
-static_assert(sizeof(CurvatureField) == 3 * sizeof(Eigen::Matrix3Xf) + 7 * sizeof(Eigen::VectorXf) +
-                                            sizeof(std::vector<std::uint8_t>),
-              "computeCurvature's restore step does not know every CurvatureField member");
+// Restoring must move every field: a member added to NormalResult has to be added to restored()
+// too (scatterField in detail/relabel.h guards CurvatureField the same way).
 static_assert(sizeof(NormalResult) ==
                   sizeof(Eigen::Matrix3Xf) + sizeof(Eigen::VectorXf) + sizeof(std::vector<std::uint8_t>),
               "computeCurvature's restore step does not know every NormalResult member");
 
-CurvatureField restored(const CurvatureField& f, const std::vector<int>& rank, int threads) {
-  CurvatureField out;
-  out.normal = gathered(f.normal, rank, threads);
-  out.t_max = gathered(f.t_max, rank, threads);
-  out.t_min = gathered(f.t_min, rank, threads);
-  out.k_max = gathered(f.k_max, rank, threads);
-  out.k_min = gathered(f.k_min, rank, threads);
-  out.e_max = gathered(f.e_max, rank, threads);
-  out.e_min = gathered(f.e_min, rank, threads);
-  out.residual = gathered(f.residual, rank, threads);
-  out.sigma_k_max = gathered(f.sigma_k_max, rank, threads);
-  out.sigma_k_min = gathered(f.sigma_k_min, rank, threads);
-  out.quality = gathered(f.quality, rank);
-  return out;
-}
-
-NormalResult restored(const NormalResult& r, const std::vector<int>& rank, int threads) {
+NormalResult restored(const NormalResult& r, const detail::VisitOrder& v, int threads) {
+  const detail::VisitOrder back = detail::inverted(v);
   NormalResult out;
-  out.normals = gathered(r.normals, rank, threads);
-  out.surface_variation = gathered(r.surface_variation, rank, threads);
-  out.valid = gathered(r.valid, rank);
+  out.normals = detail::gatherColumns(r.normals, back, threads);
+  out.surface_variation = detail::gatherEntries(r.surface_variation, back, threads);
+  out.valid = detail::gatherEntries(r.valid, back, threads);
   return out;
 }
 
@@ -142,24 +80,21 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
   // a point sit anywhere in memory and every stage waits on cache misses; sorted, they are near.
   auto t0 = std::chrono::steady_clock::now();
   const int threads = detail::resolveThreads(params.threads);
-  std::vector<int> order = mortonOrder(pts);  // order[new] = old
-  bool identity = true;
-  for (int t = 0; t < n && identity; ++t) identity = order[t] == t;
-  if (identity) return runStages(in, params);  // already in order: nothing to copy
-  std::vector<int> rank(n);
-  for (int t = 0; t < n; ++t) rank[order[t]] = t;
-  const Eigen::Matrix3Xf sorted_points = gathered(pts, order, threads);
+  const detail::VisitOrder v = detail::relabelling(mortonOrder(pts));  // v.order[new] = old
+  if (v.identity) return runStages(in, params);  // already in order: nothing to copy
+  const Eigen::Matrix3Xf sorted_points = detail::gatherColumns(pts, v, threads);
   Eigen::Matrix3Xf sorted_normals;
   std::vector<std::array<int, 3>> sorted_triangles;
   CurvatureInput sorted_in = in;
   sorted_in.points = &sorted_points;
   if (in.normals) {
-    sorted_normals = gathered(*in.normals, order, threads);
+    sorted_normals = detail::gatherColumns(*in.normals, v, threads);
     sorted_in.normals = &sorted_normals;
   }
   if (in.triangles) {
     sorted_triangles.reserve(in.triangles->size());
-    for (const auto& t : *in.triangles) sorted_triangles.push_back({rank[t[0]], rank[t[1]], rank[t[2]]});
+    for (const auto& t : *in.triangles)
+      sorted_triangles.push_back({v.inverse[t[0]], v.inverse[t[1]], v.inverse[t[2]]});
     sorted_in.triangles = &sorted_triangles;
   }
   const double reorder_seconds = secondsSince(t0);
@@ -168,9 +103,12 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
 
   t0 = std::chrono::steady_clock::now();
   CurvatureResult res;
-  res.field = restored(sres.field, rank, threads);
-  res.normals = restored(sres.normals, rank, threads);
-  res.graph = inInputOrder(sres.graph, order, rank, threads);
+  res.field = detail::scatterField(sres.field, v, threads);
+  res.normals = restored(sres.normals, v, threads);
+  // Rows and distances kept, so rows stay sorted by distance; the Morton order becomes the
+  // graph's visit order.
+  res.graph = detail::relabelGraph(sres.graph, detail::inverted(v), threads);
+  res.graph.visit_order = v.order;
   const double restore_seconds = secondsSince(t0);
   // Kept to the three stages callers know: reordering counts as neighbour search, restoring as
   // the estimator's output.

@@ -2,7 +2,7 @@
 
 #include "detail/focal_kernels.h"
 #include "detail/focal_laplacian.h"
-#include "detail/focal_reorder.h"
+#include "detail/relabel.h"
 
 #include <algorithm>
 #include <cmath>
@@ -94,7 +94,7 @@ CurvatureField estimateFocalCurvature(const Eigen::Matrix3Xf& original_points, c
 
   if (progress) progress("curvature", 0.0);
   // Everything below runs on the problem relabelled in the graph's visit order (cache locality
-  // of the neighbour reads, see focal_reorder.h); the output is written back at the old labels.
+  // of the neighbour reads, see relabel.h); the output is written back at the old labels.
   const detail::VisitOrder vo = detail::visitOrder(original_graph);
   NeighborGraph relabelled;
   if (!vo.identity) relabelled = detail::relabelGraph(original_graph, vo, nt);

@@ -3,7 +3,7 @@
 #include <crest/focal_curvature.h>  // pointwiseNormals
 
 #include "detail/focal_kernels.h"
-#include "detail/focal_reorder.h"
+#include "detail/relabel.h"
 
 #include <algorithm>
 #include <functional>
@@ -243,7 +243,7 @@ CurvatureField estimateTensorCurvature(const Eigen::Matrix3Xf& input_points, con
   const int nt = detail::resolveThreads(threads);
   if (progress) progress("curvature", 0.0);
   // Run on the problem relabelled in the graph's visit order (neighbour reads of consecutive
-  // points at nearby addresses, see focal_reorder.h); same numbers to the bit.
+  // points at nearby addresses, see relabel.h); same numbers to the bit.
   const detail::VisitOrder vo = detail::visitOrder(graph);
   auto knn = [&](int k) {
     return detail::relabelGraph(buildNeighborGraph(input_points, NeighborhoodParams::knn(k), nt), vo, nt);

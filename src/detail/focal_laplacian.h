@@ -1,6 +1,6 @@
 // The matrix-free heat-kernel Laplacian with the symmetric-closure edges supplied by the caller
 // (applyPointLaplacian computes them with graph.missingReverse(); the focal estimator passes
-// those of its relabelled graph, see focal_reorder.h).
+// those of its relabelled graph, see relabel.h).
 #pragma once
 
 #include <crest/laplacian.h>

@@ -1,11 +1,12 @@
-// The focal (and tensor) estimators' working copy of a problem relabelled in the graph's visit
-// order. On a randomly ordered cloud the per-point loops follow visit_order (Morton), but every
-// neighbour read (points, normals, areas, kernel times, curvatures: five to eight arrays) still
-// lands at a random address: at 1,000,000 points those misses made the Laplacian and Jacobian
-// passes grow ~1.5x faster than the point count. Relabelled, the neighbours of consecutive
-// points sit at nearby indices. The relabelling keeps every row's neighbour order, so each
-// per-point computation sees exactly the same numbers in the same order (results are
-// bit-identical, see missingReverseInOrder for the one list whose order depends on labels).
+// A cloud relabelled into a locality order (Morton), and the way back. On a randomly ordered
+// cloud every neighbour read (points, normals, areas, kernel times, curvatures: five to eight
+// arrays) lands at a random address: at 1,000,000 points those misses made the per-point passes
+// grow ~1.5x faster than the point count. Relabelled, the neighbours of consecutive points sit at
+// nearby indices. computeCurvature relabels the whole pipeline (kNN, normals, estimator) this
+// way; the focal and tensor estimators relabel a problem handed to them in the graph's
+// visit_order. Relabelling keeps every row's neighbour order, so each per-point computation sees
+// the same numbers in the same order (results are bit-identical, see missingReverseInOrder for
+// the one list whose order depends on labels).
 #pragma once
 
 #include <crest/curvature_field.h>
@@ -21,65 +22,86 @@
 namespace crest {
 namespace detail {
 
+/// A permutation of point labels: new label pos holds old label order[pos].
 struct VisitOrder {
-  std::vector<int> order;    ///< new label -> old label (graph.visit(new))
+  std::vector<int> order;    ///< new label -> old label
   std::vector<int> inverse;  ///< old label -> new label
-  bool identity = true;      ///< visit order 0..N-1 (none given or already sorted): nothing to relabel
+  bool identity = true;      ///< 0..N-1 (nothing to relabel); order and inverse are then empty
 };
 
-inline VisitOrder visitOrder(const NeighborGraph& graph) {
+/// The relabelling that puts old label order[pos] at new label pos.
+inline VisitOrder relabelling(std::vector<int> order) {
   VisitOrder v;
-  const int n = graph.size();
-  v.identity = true;  // no visit_order, or the points are already in it (a Morton-sorted cloud)
-  for (int pos = 0; pos < static_cast<int>(graph.visit_order.size()) && v.identity; ++pos)
-    v.identity = graph.visit_order[pos] == pos;
+  const int n = static_cast<int>(order.size());
+  for (int pos = 0; pos < n && v.identity; ++pos) v.identity = order[pos] == pos;
   if (v.identity) return v;
-  v.order = graph.visit_order;
+  v.order = std::move(order);
   v.inverse.assign(n, 0);
   for (int pos = 0; pos < n; ++pos) v.inverse[v.order[pos]] = pos;
   return v;
 }
 
-/// Columns gathered into the new order: out.col(new) = in.col(order[new]).
+/// The way back: new and old labels swapped.
+inline VisitOrder inverted(const VisitOrder& v) {
+  VisitOrder w;
+  w.identity = v.identity;
+  w.order = v.inverse;
+  w.inverse = v.order;
+  return w;
+}
+
+/// The graph's visit_order as a relabelling (identity when there is none or the points are
+/// already in it, e.g. a Morton-sorted cloud).
+inline VisitOrder visitOrder(const NeighborGraph& graph) { return relabelling(graph.visit_order); }
+
+/// Columns (or entries, for a vector) gathered into the new order: out[new] = in[order[new]].
+/// Each output is written once, so the thread count does not change a bit.
 template <typename Matrix>
-Matrix gatherColumns(const Matrix& in, const VisitOrder& v) {
+Matrix gatherColumns(const Matrix& in, const VisitOrder& v, int threads = 1) {
   if (v.identity) return in;
-  Matrix out(in.rows(), in.cols());
   const int n = static_cast<int>(v.order.size());
+  Matrix out(in.rows(), in.cols());
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (int pos = 0; pos < n; ++pos) out.col(pos) = in.col(v.order[pos]);
   return out;
 }
-
-/// The inverse of gatherColumns: out.col(order[new]) = in.col(new).
-template <typename Matrix>
-Matrix scatterColumns(const Matrix& in, const VisitOrder& v) {
+template <typename Vector>
+Vector gatherEntries(const Vector& in, const VisitOrder& v, int threads = 1) {
   if (v.identity) return in;
-  Matrix out(in.rows(), in.cols());
   const int n = static_cast<int>(v.order.size());
-  for (int pos = 0; pos < n; ++pos) out.col(v.order[pos]) = in.col(pos);
+  Vector out(in.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int pos = 0; pos < n; ++pos) out[pos] = in[v.order[pos]];
   return out;
 }
 
-/// A field computed at the new labels moved back to the old ones (every CurvatureField member;
-/// a member added to CurvatureField must be added here too).
-inline CurvatureField scatterField(const CurvatureField& in, const VisitOrder& v) {
+/// The inverse of gatherColumns: out[order[new]] = in[new].
+template <typename Matrix>
+Matrix scatterColumns(const Matrix& in, const VisitOrder& v, int threads = 1) {
+  return gatherColumns(in, inverted(v), threads);
+}
+
+// scatterField must move every field: a member added to CurvatureField has to be added there.
+static_assert(sizeof(CurvatureField) == 3 * sizeof(Eigen::Matrix3Xf) + 7 * sizeof(Eigen::VectorXf) +
+                                            sizeof(std::vector<std::uint8_t>),
+              "scatterField does not know every CurvatureField member");
+
+/// A field computed at the new labels moved back to the old ones.
+inline CurvatureField scatterField(const CurvatureField& in, const VisitOrder& v, int threads = 1) {
   if (v.identity) return in;
+  const VisitOrder back = inverted(v);
   CurvatureField out;
-  out.resize(in.size());
-  for (int pos = 0; pos < in.size(); ++pos) {
-    const int o = v.order[pos];
-    out.normal.col(o) = in.normal.col(pos);
-    out.t_max.col(o) = in.t_max.col(pos);
-    out.t_min.col(o) = in.t_min.col(pos);
-    out.k_max[o] = in.k_max[pos];
-    out.k_min[o] = in.k_min[pos];
-    out.e_max[o] = in.e_max[pos];
-    out.e_min[o] = in.e_min[pos];
-    out.residual[o] = in.residual[pos];
-    out.sigma_k_max[o] = in.sigma_k_max[pos];
-    out.sigma_k_min[o] = in.sigma_k_min[pos];
-    out.quality[o] = in.quality[pos];
-  }
+  out.normal = gatherColumns(in.normal, back, threads);
+  out.t_max = gatherColumns(in.t_max, back, threads);
+  out.t_min = gatherColumns(in.t_min, back, threads);
+  out.k_max = gatherEntries(in.k_max, back, threads);
+  out.k_min = gatherEntries(in.k_min, back, threads);
+  out.e_max = gatherEntries(in.e_max, back, threads);
+  out.e_min = gatherEntries(in.e_min, back, threads);
+  out.residual = gatherEntries(in.residual, back, threads);
+  out.sigma_k_max = gatherEntries(in.sigma_k_max, back, threads);
+  out.sigma_k_min = gatherEntries(in.sigma_k_min, back, threads);
+  out.quality = gatherEntries(in.quality, back, threads);
   return out;
 }
 
