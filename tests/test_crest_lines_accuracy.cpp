@@ -156,8 +156,10 @@ TEST(CrestAccuracy, EllipsoidClean) {
 
 TEST(CrestAccuracy, EllipsoidNoise) {
   const Measured m = ellipsoidEstimated(0.2);
-  expectAtLeast(m.pr.precision, 0.75, 0.75, "ellipsoid noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.75, "ellipsoid noise recall");
+  // Bar 0.75. Measured 0.993 / 0.993 with the default noisy_scale Auto (0.876 / 0.888 with the
+  // Noise scale): asserted at 0.9 so a regression of the noisy jets fails here.
+  EXPECT_GE(m.pr.precision, 0.9) << "ellipsoid noise precision";
+  EXPECT_GE(m.pr.recall, 0.9) << "ellipsoid noise recall";
 }
 
 Measured mongeEstimated(double noise) {
@@ -186,12 +188,12 @@ TEST(CrestAccuracy, MongeBumpsClean) {
 TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
   // The significance test lifts precision (0.27 -> 0.68) but the bumps' valleys are broad and
-  // weak against this noise (z ~ 1-2 at 16 x spacing), so most of them fail it (recall 0.46 -> 0.15;
-  // 0.051 since the noise unit is at least the jets' predicted sigma_k, 0.18 here vs the local
-  // spread 0.13: precision 0.670. With JetParams::curvature_scale: P 0.725 R 0.273, see
-  // test_crest_significance).
-  expectAtLeast(m.pr.precision, 0.75, 0.6, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.046, "monge noise recall");
+  // weak against this noise (z ~ 1-2 at 16 x spacing), so most of them fail it. With the default
+  // noisy_scale Auto (curvature-adapted jets on this cloud): P 0.725 R 0.273; with the Noise
+  // scale P 0.670 R 0.051 (the noise unit is at least the jets' predicted sigma_k). Asserted at
+  // the measured values - ~10 %.
+  expectAtLeast(m.pr.precision, 0.75, 0.65, "monge noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.245, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is

@@ -94,11 +94,13 @@ TEST_F(JetAccuracy, CleanSphereCylinderTorus) {
 TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   crest::CurvatureParams plain;
   plain.jet.robust = crest::RobustLoss::None;
-  // Measured with the defaults (bars of the issue: k 0.05, |e| 0.4, not reached yet; these
+  // Measured with the defaults (noisy_scale Auto takes the curvature-adapted scale on these
+  // clouds; bars of the issue: k 0.05, |e| 0.4, reached only by the Monge |e_min|; the other
   // limits are the measured values + ~10 % so a regression fails).
-  // ls_ratio: how much better (k_pair) the robust fit must be than plain least squares.
-  const struct { const char* name; double k_max, k_min, e_max, e_min, ls_ratio; } cases[] = {
-      {"ellipsoid", 0.245, 0.18, 0.69, 1.08, 1.2}, {"monge", 0.167, 0.218, 1.68, 0.31, 1.0}};
+  // ls_ratio: how much better (k_pair) the robust fit must be than plain least squares;
+  // e_ratio: the same on |e_max| (0 = not asserted).
+  const struct { const char* name; double k_max, k_min, e_max, e_min, ls_ratio, e_ratio; } cases[] = {
+      {"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 1.5}, {"monge", 0.143, 0.203, 0.86, 0.40, 1.05, 1.0}};
   for (const auto& c : cases) {
     const auto m = run(c.name, 0.2, 0.02);
     EXPECT_EQ(m.invalid, 0) << c.name;
@@ -108,9 +110,35 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
     EXPECT_LE(m.e_min, c.e_min) << c.name;
     EXPECT_GE(m.outward, 0.99) << c.name;
     const auto ls = run(c.name, 0.2, 0.02, plain, "(plain LS)");
-    // Issue bar: 2x. Measured: 1.29x (ellipsoid), 1.02x (Monge) -- at these scales the Gaussian
-    // noise dominates and few of the outliers (uniform in the bounding box) fall inside a
-    // neighbourhood; the adjacent-normal filter removes most of those that do.
+    // Issue bar: 2x. Measured on k: 1.01x (ellipsoid), 1.10x (Monge) -- at the curvature-adapted
+    // scale (~150 samples) the Gaussian noise dominates, few of the outliers (uniform in the
+    // bounding box) fall inside a neighbourhood and the adjacent-normal filter removes most of
+    // those that do; plain least squares gains as much from the scale. The robust loss shows on
+    // e: ellipsoid |e_max| 0.58 against 0.96.
+    EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
+    EXPECT_LE(c.e_ratio * m.e_max, ls.e_max) << c.name << ": robust fit vs least squares on |e_max|";
+  }
+  if (!::testing::Test::HasFailure())
+    std::printf("NOTE issue 3 bars not met: noisy k <= 0.05, |e| <= 0.4, robust >= 2x plain least squares\n");
+}
+
+TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
+  // noisy_scale = Noise (the default before Auto): K from the noise level alone. Measured + ~10 %.
+  crest::CurvatureParams noise;
+  noise.jet.noisy_scale = crest::JetParams::NoisyScale::Noise;
+  crest::CurvatureParams plain = noise;
+  plain.jet.robust = crest::RobustLoss::None;
+  const struct { const char* name; double k_max, k_min, e_max, e_min, ls_ratio; } cases[] = {
+      {"ellipsoid", 0.245, 0.18, 0.69, 1.08, 1.2}, {"monge", 0.167, 0.218, 1.68, 0.31, 1.0}};
+  for (const auto& c : cases) {
+    const auto m = run(c.name, 0.2, 0.02, noise, "(noisy_scale noise)");
+    EXPECT_EQ(m.invalid, 0) << c.name;
+    EXPECT_LE(m.k_max, c.k_max) << c.name;
+    EXPECT_LE(m.k_min, c.k_min) << c.name;
+    EXPECT_LE(m.e_max, c.e_max) << c.name;
+    EXPECT_LE(m.e_min, c.e_min) << c.name;
+    const auto ls = run(c.name, 0.2, 0.02, plain, "(noise, plain LS)");
+    // Measured: 1.29x (ellipsoid), 1.02x (Monge).
     EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
   }
 }

@@ -101,10 +101,11 @@ struct JetParams {
   /// than the bias it avoids). e, a derivative more, comes from a degree-3 fit on
   /// extremality_factor x K samples (4: the measured best of 1, 2, 4 for the ellipsoid and Monge
   /// |e|; on the torus, whose tube is narrower than such a neighbourhood, 2 is better).
-  /// Not the default: its k errors are smooth over the neighbourhood size, so the crest-line
-  /// significance test (which reads the local spread of k as the noise) takes them for
-  /// features: 20k noisy sphere / cylinder keep 24 % / 9 % of the crest length instead of
-  /// 0 % / 0.7 % (tests/test_crest_lines_accuracy), while the noisy Monge recall rises.
+  /// Its k errors are smooth over the neighbourhood size, so a crest significance test that
+  /// reads the local spread of k as the noise takes them for features (20k noisy sphere /
+  /// cylinder kept 24 % / 9 % of the crest length); the test also reads the fit's predicted
+  /// sigma_k, and with it they keep 0 % (tests/test_crest_significance). Reached by default
+  /// through noisy_scale = Auto on noisy clouds.
   bool curvature_scale = false;
   /// Which refit the noisy points get. curvature_scale = true is the same as Curvature.
   enum class NoisyScale {
@@ -116,7 +117,10 @@ struct JetParams {
     /// clean cloud keeps the Noise path bit for bit (and a noisy one the Curvature path).
     Auto,
   };
-  NoisyScale noisy_scale = NoisyScale::Noise;
+  /// Default Auto: clean clouds keep the Noise path bit for bit; noisy ones (0.2 x spacing +
+  /// 2 % outliers, 5k) get ellipsoid k 0.068 / 0.099 instead of 0.224 / 0.163 at 1.6-1.9x the
+  /// jet time, and 20k noisy crest lines ellipsoid P / R 0.993 / 0.993 instead of 0.876 / 0.888.
+  NoisyScale noisy_scale = NoisyScale::Auto;
   /// Auto's cloud threshold. Clean analytic clouds read <= 0.0011 (the rounded box's fillets;
   /// ellipsoid, torus, Monge ~ 1e-5); noise 0.005 x spacing reads 0.004, 0.01 reads 0.008.
   double auto_noise_threshold = 0.003;
