@@ -201,20 +201,6 @@ TEST(FocalCurvature, IndependentOfThreads) {
 // The estimator relabels the problem in the graph's visit order (cache locality) and writes the
 // output back at the caller's labels: the same numbers to the bit as visiting 0..N-1 without
 // relabelling (an empty visit_order), on clean data and on the presmoothed noisy path.
-void expectSameField(const crest::CurvatureField& a, const crest::CurvatureField& b) {
-  ASSERT_EQ(a.quality, b.quality);
-  for (int i = 0; i < a.size(); ++i) {
-    if (!a.valid(i)) continue;
-    ASSERT_EQ(a.k_max[i], b.k_max[i]) << i;
-    ASSERT_EQ(a.k_min[i], b.k_min[i]) << i;
-    ASSERT_EQ(a.e_max[i], b.e_max[i]) << i;
-    ASSERT_EQ(a.e_min[i], b.e_min[i]) << i;
-    ASSERT_EQ(a.residual[i], b.residual[i]) << i;
-    ASSERT_EQ(a.normal.col(i), b.normal.col(i)) << i;
-    ASSERT_EQ(a.t_max.col(i), b.t_max.col(i)) << i;
-  }
-}
-
 TEST(FocalCurvature, RelabellingIsBitIdentical) {
   const auto ell = crest::makeEllipsoid();
   for (double noise : {0.0, 0.2}) {
@@ -225,7 +211,7 @@ TEST(FocalCurvature, RelabellingIsBitIdentical) {
     const crest::CurvatureField a = crest::estimateFocalCurvature(c.samples.points, c.graph, c.guess, {}, 2);
     const crest::CurvatureField b = crest::estimateFocalCurvature(c.samples.points, plain, c.guess, {}, 1);
     ASSERT_GT(a.countValid(), 2000) << "noise " << noise;
-    expectSameField(a, b);
+    crest_test::expectSameField(a, b);
   }
 }
 

@@ -34,6 +34,7 @@
 
 #include <chrono>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -58,6 +59,33 @@ crest_test::JetMetrics run(const std::string& surface, double noise, double outl
   if (label) name += std::string(" ") + label;
   crest_test::printMetrics(name, m);
   return m;
+}
+
+// Limits of one noisy case (0.2 x spacing + 2 % outliers), measured + ~10 %. ls_ratio: how much
+// better (k_pair) the robust fit must be than plain least squares at the same settings (0 = not
+// run); e_ratio: the same on |e_max| (0 = not asserted).
+struct NoisyLimits {
+  const char* name;
+  double k_max, k_min, e_max, e_min, ls_ratio, e_ratio;
+};
+
+void expectNoisyWithin(const std::vector<NoisyLimits>& cases, const crest::CurvatureParams& cp, const char* label,
+                       const char* plain_label) {
+  crest::CurvatureParams plain = cp;
+  plain.jet.robust = crest::RobustLoss::None;
+  for (const auto& c : cases) {
+    const auto m = run(c.name, 0.2, 0.02, cp, label);
+    EXPECT_EQ(m.invalid, 0) << c.name;
+    EXPECT_LE(m.k_max, c.k_max) << c.name;
+    EXPECT_LE(m.k_min, c.k_min) << c.name;
+    EXPECT_LE(m.e_max, c.e_max) << c.name;
+    EXPECT_LE(m.e_min, c.e_min) << c.name;
+    EXPECT_GE(m.outward, 0.99) << c.name;
+    if (c.ls_ratio <= 0) continue;
+    const auto ls = run(c.name, 0.2, 0.02, plain, plain_label);
+    EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
+    if (c.e_ratio > 0) EXPECT_LE(c.e_ratio * m.e_max, ls.e_max) << c.name << ": robust fit vs least squares on |e_max|";
+  }
 }
 
 class JetAccuracy : public ::testing::Test {
@@ -92,55 +120,26 @@ TEST_F(JetAccuracy, CleanSphereCylinderTorus) {
 }
 
 TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
-  crest::CurvatureParams plain;
-  plain.jet.robust = crest::RobustLoss::None;
   // Measured with the defaults (noisy_scale Auto takes the curvature-adapted scale on these
-  // clouds; bars of the issue: k 0.05, |e| 0.4, reached only by the Monge |e_min|; the other
-  // limits are the measured values + ~10 % so a regression fails).
-  // ls_ratio: how much better (k_pair) the robust fit must be than plain least squares;
-  // e_ratio: the same on |e_max| (0 = not asserted).
-  const struct { const char* name; double k_max, k_min, e_max, e_min, ls_ratio, e_ratio; } cases[] = {
-      {"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 1.5}, {"monge", 0.143, 0.203, 0.86, 0.40, 1.05, 1.0}};
-  for (const auto& c : cases) {
-    const auto m = run(c.name, 0.2, 0.02);
-    EXPECT_EQ(m.invalid, 0) << c.name;
-    EXPECT_LE(m.k_max, c.k_max) << c.name;
-    EXPECT_LE(m.k_min, c.k_min) << c.name;
-    EXPECT_LE(m.e_max, c.e_max) << c.name;
-    EXPECT_LE(m.e_min, c.e_min) << c.name;
-    EXPECT_GE(m.outward, 0.99) << c.name;
-    const auto ls = run(c.name, 0.2, 0.02, plain, "(plain LS)");
-    // Issue bar: 2x. Measured on k: 1.01x (ellipsoid), 1.10x (Monge) -- at the curvature-adapted
-    // scale (~150 samples) the Gaussian noise dominates, few of the outliers (uniform in the
-    // bounding box) fall inside a neighbourhood and the adjacent-normal filter removes most of
-    // those that do; plain least squares gains as much from the scale. The robust loss shows on
-    // e: ellipsoid |e_max| 0.58 against 0.96.
-    EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
-    EXPECT_LE(c.e_ratio * m.e_max, ls.e_max) << c.name << ": robust fit vs least squares on |e_max|";
-  }
+  // clouds; bars of the issue: k 0.05, |e| 0.4, reached only by the Monge |e_min|).
+  // Issue bar for ls_ratio: 2x. Measured on k: 1.01x (ellipsoid), 1.10x (Monge) -- at the
+  // curvature-adapted scale (~150 samples) the Gaussian noise dominates, few of the outliers
+  // (uniform in the bounding box) fall inside a neighbourhood and the adjacent-normal filter
+  // removes most of those that do; plain least squares gains as much from the scale. The robust
+  // loss shows on e: ellipsoid |e_max| 0.58 against 0.96.
+  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 1.5}, {"monge", 0.143, 0.203, 0.86, 0.40, 1.05, 1.0}},
+                    crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf("NOTE issue 3 bars not met: noisy k <= 0.05, |e| <= 0.4, robust >= 2x plain least squares\n");
 }
 
 TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
-  // noisy_scale = Noise (the default before Auto): K from the noise level alone. Measured + ~10 %.
+  // noisy_scale = Noise (the default before Auto): K from the noise level alone. Robust vs plain
+  // least squares measured 1.29x (ellipsoid), 1.02x (Monge).
   crest::CurvatureParams noise;
   noise.jet.noisy_scale = crest::JetParams::NoisyScale::Noise;
-  crest::CurvatureParams plain = noise;
-  plain.jet.robust = crest::RobustLoss::None;
-  const struct { const char* name; double k_max, k_min, e_max, e_min, ls_ratio; } cases[] = {
-      {"ellipsoid", 0.245, 0.18, 0.69, 1.08, 1.2}, {"monge", 0.167, 0.218, 1.68, 0.31, 1.0}};
-  for (const auto& c : cases) {
-    const auto m = run(c.name, 0.2, 0.02, noise, "(noisy_scale noise)");
-    EXPECT_EQ(m.invalid, 0) << c.name;
-    EXPECT_LE(m.k_max, c.k_max) << c.name;
-    EXPECT_LE(m.k_min, c.k_min) << c.name;
-    EXPECT_LE(m.e_max, c.e_max) << c.name;
-    EXPECT_LE(m.e_min, c.e_min) << c.name;
-    const auto ls = run(c.name, 0.2, 0.02, plain, "(noise, plain LS)");
-    // Measured: 1.29x (ellipsoid), 1.02x (Monge).
-    EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
-  }
+  expectNoisyWithin({{"ellipsoid", 0.245, 0.18, 0.69, 1.08, 1.2, 0.0}, {"monge", 0.167, 0.218, 1.68, 0.31, 1.0, 0.0}},
+                    noise, "(noisy_scale noise)", "(noise, plain LS)");
 }
 
 TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormals) {
@@ -153,27 +152,12 @@ TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormals) {
 TEST_F(JetAccuracy, NoisyCurvatureScale) {
   crest::CurvatureParams cs;
   cs.jet.curvature_scale = true;
-  crest::CurvatureParams plain = cs;
-  plain.jet.robust = crest::RobustLoss::None;
-  // Measured + ~10 % (see the header); the Monge |e_min| asserts its bar 0.4. ls_ratio 0 = not run.
-  const struct { const char* name; double k_max, k_min, e_max, e_min, ls_ratio; } cases[] = {
-      {"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95},
-      {"monge", 0.143, 0.203, 0.86, 0.40, 1.0},
-      {"sphere", 0.079, 0.080, 1e9, 1e9, 0.0},
-      {"torus", 0.074, 0.116, 1e30, 1e30, 0.0}};
-  for (const auto& c : cases) {
-    const auto m = run(c.name, 0.2, 0.02, cs, "(curv scale)");
-    EXPECT_EQ(m.invalid, 0) << c.name;
-    EXPECT_LE(m.k_max, c.k_max) << c.name;
-    EXPECT_LE(m.k_min, c.k_min) << c.name;
-    EXPECT_LE(m.e_max, c.e_max) << c.name;
-    EXPECT_LE(m.e_min, c.e_min) << c.name;
-    EXPECT_GE(m.outward, 0.99) << c.name;
-    if (c.ls_ratio > 0) {
-      const auto ls = run(c.name, 0.2, 0.02, plain, "(curv, plain LS)");
-      EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
-    }
-  }
+  // Measured + ~10 % (see the header); the Monge |e_min| asserts its bar 0.4.
+  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 0.0},
+                     {"monge", 0.143, 0.203, 0.86, 0.40, 1.0, 0.0},
+                     {"sphere", 0.079, 0.080, 1e9, 1e9, 0.0, 0.0},
+                     {"torus", 0.074, 0.116, 1e30, 1e30, 0.0, 0.0}},
+                    cs, "(curv scale)", "(curv, plain LS)");
 }
 
 }  // namespace

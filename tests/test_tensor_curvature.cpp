@@ -215,16 +215,6 @@ TEST(TensorCurvature, RelabellingIsBitIdentical) {
     const crest::CurvatureField a = crest::estimateTensorCurvature(c.samples.points, c.graph, c.guess, {}, 2);
     const crest::CurvatureField b = crest::estimateTensorCurvature(c.samples.points, plain, c.guess, {}, 1);
     ASSERT_GT(a.countValid(), 2000) << "noise " << noise;
-    ASSERT_EQ(a.quality, b.quality);
-    for (int i = 0; i < a.size(); ++i) {
-      if (!a.valid(i)) continue;
-      ASSERT_EQ(a.k_max[i], b.k_max[i]) << i;
-      ASSERT_EQ(a.k_min[i], b.k_min[i]) << i;
-      ASSERT_EQ(a.e_max[i], b.e_max[i]) << i;
-      ASSERT_EQ(a.e_min[i], b.e_min[i]) << i;
-      ASSERT_EQ(a.residual[i], b.residual[i]) << i;
-      ASSERT_EQ(a.normal.col(i), b.normal.col(i)) << i;
-      ASSERT_EQ(a.t_max.col(i), b.t_max.col(i)) << i;
-    }
+    crest_test::expectSameField(a, b);
   }
 }

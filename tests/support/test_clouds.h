@@ -3,12 +3,15 @@
 #pragma once
 
 #include <crest/analytic_surface.h>
+#include <crest/curvature_field.h>
 #include <crest/neighbor_graph.h>
 #include <crest/normals.h>
 
 #include <pcl/point_cloud.h>
 
 #include <Eigen/Core>
+
+#include <gtest/gtest.h>
 
 #include <cstdint>
 #include <random>
@@ -54,6 +57,21 @@ typename pcl::PointCloud<PointT>::Ptr sphereCloud(int n, float R, unsigned seed)
   c->width = n;
   c->height = 1;
   return c;
+}
+
+/// Two estimates the same to the bit on every valid point (same quality flags everywhere).
+inline void expectSameField(const crest::CurvatureField& a, const crest::CurvatureField& b) {
+  ASSERT_EQ(a.quality, b.quality);
+  for (int i = 0; i < a.size(); ++i) {
+    if (!a.valid(i)) continue;
+    ASSERT_EQ(a.k_max[i], b.k_max[i]) << i;
+    ASSERT_EQ(a.k_min[i], b.k_min[i]) << i;
+    ASSERT_EQ(a.e_max[i], b.e_max[i]) << i;
+    ASSERT_EQ(a.e_min[i], b.e_min[i]) << i;
+    ASSERT_EQ(a.residual[i], b.residual[i]) << i;
+    ASSERT_EQ(a.normal.col(i), b.normal.col(i)) << i;
+    ASSERT_EQ(a.t_max.col(i), b.t_max.col(i)) << i;
+  }
 }
 
 }  // namespace crest_test
