@@ -33,6 +33,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -63,10 +64,13 @@ crest_test::JetMetrics run(const std::string& surface, double noise, double outl
 
 // Limits of one noisy case (0.2 x spacing + 2 % outliers), measured + ~10 %. ls_ratio: how much
 // better (k_pair) the robust fit must be than plain least squares at the same settings (0 = not
-// run); e_ratio: the same on |e_max| (0 = not asserted).
+// run); e_ratio: the same on |e_max| (0 = not asserted); e_abs_max: the largest |e| of any
+// evaluated point (0 = only asserted finite). Where the exact e vanishes (sphere, torus) the
+// e_max / e_min limits are on the absolute rms of |e| (jet_accuracy_eval.h).
 struct NoisyLimits {
   const char* name;
   double k_max, k_min, e_max, e_min, ls_ratio, e_ratio;
+  double e_abs_max = 0.0;
 };
 
 void expectNoisyWithin(const std::vector<NoisyLimits>& cases, const crest::CurvatureParams& cp, const char* label,
@@ -81,6 +85,8 @@ void expectNoisyWithin(const std::vector<NoisyLimits>& cases, const crest::Curva
     EXPECT_LE(m.e_max, c.e_max) << c.name;
     EXPECT_LE(m.e_min, c.e_min) << c.name;
     EXPECT_GE(m.outward, 0.99) << c.name;
+    EXPECT_TRUE(std::isfinite(m.e_abs_max)) << c.name << ": a valid point with a non-finite e";
+    if (c.e_abs_max > 0) EXPECT_LE(m.e_abs_max, c.e_abs_max) << c.name;
     if (c.ls_ratio <= 0) continue;
     const auto ls = run(c.name, 0.2, 0.02, plain, plain_label);
     EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
@@ -142,21 +148,36 @@ TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
                     noise, "(noisy_scale noise)", "(noise, plain LS)");
 }
 
-TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormals) {
-  for (const char* name : {"sphere", "torus"}) {
-    const auto m = run(name, 0.2, 0.02);
-    EXPECT_GE(m.outward, 0.99) << name;
+TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormalsAndBoundedExtremalities) {
+  // Exact e = 0 on both, so |e| is judged by its absolute rms and its maximum, in units of
+  // 1 / R^2 (R the smallest curvature radius: sphere 1, torus tube 0.4; the clean bar is rms
+  // <= 0.02 / R^2). Measured + ~10 % (0.2 x spacing + 2 % outliers, defaults): sphere rms
+  // |e_max| / |e_min| 0.218 / 0.212, max 0.80; torus 0.517 / 0.064, max 1.49 (|e| 9.3 where
+  // k_max = 2.5): no point blows up. (The table's relative L2 of |e| used to divide by the
+  // ~1e-12 rounding residue of the exact e and printed ~1e12 for the torus.)
+  const struct { const char* name; double R, e_max, e_min, e_abs_max; } cases[] = {{"sphere", 1.0, 0.24, 0.235, 0.89},
+                                                                                    {"torus", 0.4, 0.57, 0.07, 1.64}};
+  for (const auto& c : cases) {
+    const auto m = run(c.name, 0.2, 0.02);
+    const double r2 = c.R * c.R;
+    EXPECT_GE(m.outward, 0.99) << c.name;
+    EXPECT_EQ(m.invalid, 0) << c.name;
+    EXPECT_TRUE(m.e_vanishes) << c.name;
+    EXPECT_LE(m.e_max * r2, c.e_max) << c.name;
+    EXPECT_LE(m.e_min * r2, c.e_min) << c.name;
+    EXPECT_LE(m.e_abs_max * r2, c.e_abs_max) << c.name;  // also false for inf / NaN
   }
 }
 
 TEST_F(JetAccuracy, NoisyCurvatureScale) {
   crest::CurvatureParams cs;
   cs.jet.curvature_scale = true;
-  // Measured + ~10 % (see the header); the Monge |e_min| asserts its bar 0.4.
-  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 0.0},
-                     {"monge", 0.143, 0.203, 0.86, 0.40, 1.0, 0.0},
-                     {"sphere", 0.079, 0.080, 1e9, 1e9, 0.0, 0.0},
-                     {"torus", 0.074, 0.116, 1e30, 1e30, 0.0, 0.0}},
+  // Measured + ~10 % (see the header); the Monge |e_min| asserts its bar 0.4. Sphere and torus:
+  // absolute rms of |e| (exact e = 0; 1 / R^2 = 1 and 6.25) and max |e|.
+  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 0.0, 23.5},
+                     {"monge", 0.143, 0.203, 0.86, 0.40, 1.0, 0.0, 20.7},
+                     {"sphere", 0.079, 0.080, 0.24, 0.235, 0.0, 0.0, 0.89},
+                     {"torus", 0.074, 0.116, 3.55, 0.44, 0.0, 0.0, 10.25}},
                     cs, "(curv scale)", "(curv, plain LS)");
 }
 
