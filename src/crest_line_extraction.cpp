@@ -1,8 +1,10 @@
-// Explicit instantiations of CrestLineExtraction for the common point types, and the
-// PointCurvature -> CurvatureField conversion.
+// Explicit instantiations of CrestLineExtraction for the common point types, the
+// PointCurvature -> CurvatureField conversion and the subset helpers of setIndices.
 #include <crest/crest_line_extraction.h>
 
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace crest {
 
@@ -20,6 +22,10 @@ CurvatureField toCurvatureField(const pcl::PointCloud<PointCurvature>& cloud) {
     f.e_max[i] = p.e_max;
     f.e_min[i] = p.e_min;
     f.residual[i] = p.residual;
+    // NaN where the estimator has no fit covariance (tensor, focal): the crest significance
+    // test then falls back to the local spread of k.
+    f.sigma_k_max[i] = p.sigma_k_max;
+    f.sigma_k_min[i] = p.sigma_k_min;
     f.quality[i] = static_cast<std::uint8_t>(p.quality);
     const bool finite = f.normal.col(i).allFinite() && f.t_max.col(i).allFinite() && f.t_min.col(i).allFinite() &&
                         std::isfinite(p.k_max) && std::isfinite(p.k_min) && std::isfinite(p.e_max) &&
@@ -30,6 +36,41 @@ CurvatureField toCurvatureField(const pcl::PointCloud<PointCurvature>& cloud) {
   return f;
 }
 
+namespace detail {
+
+std::vector<int> subsetLabels(const pcl::Indices& indices, int n, const char* who) {
+  std::vector<int> labels(n, -1);
+  for (std::size_t r = 0; r < indices.size(); ++r) {
+    const auto i = indices[r];
+    if (i < 0 || i >= n)
+      throw std::invalid_argument(std::string(who) + ": index " + std::to_string(i) + " out of range (the cloud has " +
+                                  std::to_string(n) + " points)");
+    if (labels[i] >= 0)
+      throw std::invalid_argument(std::string(who) + ": index " + std::to_string(i) + " given twice (at " +
+                                  std::to_string(labels[i]) + " and " + std::to_string(r) + ")");
+    labels[i] = static_cast<int>(r);
+  }
+  return labels;
+}
+
+NeighborGraph restrictGraph(const NeighborGraph& graph, const pcl::Indices& indices, const std::vector<int>& labels) {
+  NeighborGraph g;
+  const int m = static_cast<int>(indices.size());
+  g.offsets.assign(m + 1, 0);
+  for (int r = 0; r < m; ++r) {
+    const int i = indices[r];
+    for (std::int64_t o = graph.offsets[i]; o < graph.offsets[i + 1]; ++o) {
+      const int j = labels[graph.indices[o]];
+      if (j < 0) continue;
+      g.indices.push_back(j);
+      g.sq_dists.push_back(graph.sq_dists[o]);
+    }
+    g.offsets[r + 1] = static_cast<std::int64_t>(g.indices.size());
+  }
+  return g;
+}
+
+}  // namespace detail
 }  // namespace crest
 
 #define CREST_INSTANTIATE_CrestLineExtraction(T) template class crest::CrestLineExtraction<T>;

@@ -1,19 +1,27 @@
 // The PCL-style facade: same results as the functional core, PCL's k/radius rules, indices,
-// NaN handling, reuse of a graph, input normals, and the explicit instantiations link.
+// NaN handling, reuse of a graph, input normals, the Morton reorder, the PointCurvature layout
+// and PCD round trip, errors naming the problem, and the explicit instantiations link.
+#include <crest/analytic_surface.h>
 #include <crest/curvature.h>
 #include <crest/curvature_estimation.h>
 
+#include <pcl/io/pcd_io.h>
 #include <pcl/search/kdtree.h>
 
 #include "support/test_clouds.h"
+#include "support/expect_invalid.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
+#include <cstring>
 #include <random>
+#include <string>
 
 namespace {
 
+using crest_test::expectInvalid;
 using crest_test::sphereCloud;
 
 TEST(CurvatureEstimation, SphereWithKdTreeMatchesCore) {
@@ -80,9 +88,13 @@ TEST(CurvatureEstimation, IndicesNanAndInputNormals) {
   pcl::PointCloud<crest::PointCurvature> out;
   est.compute(out);
   EXPECT_FALSE(out.is_dense);
-  EXPECT_NE(out[7].quality, 0u);
+  EXPECT_EQ(out[7].quality, unsigned(crest::EstimateQuality::NonFinitePoint));
   EXPECT_TRUE(std::isnan(out[7].k_max));
   EXPECT_TRUE(std::isnan(out[7].e_max));
+  EXPECT_TRUE(std::isnan(out[7].sigma_k_max));
+  EXPECT_TRUE(std::isnan(out[7].normal_x));
+  EXPECT_GT(out[8].sigma_k_max, 0.0f);  // the jets' predicted std of k
+  EXPECT_LT(out[8].sigma_k_max, 0.01f);
   EXPECT_NEAR(out[8].k_max, 1.0f, 0.01f);
 
   pcl::IndicesPtr idx(new pcl::Indices{8, 7, 100});
@@ -154,6 +166,175 @@ TEST(Curvature, PipelineOnSphere) {
   bad.focal.lowpass_modes = -1;
   EXPECT_THROW(crest::computeCurvature(in, bad), std::invalid_argument);
   EXPECT_THROW(crest::computeCurvature(crest::CurvatureInput{}), std::invalid_argument);
+}
+
+// Output points that differ in any byte (PointCurvature's padding is zeroed).
+int differingPoints(const pcl::PointCloud<crest::PointCurvature>& a, const pcl::PointCloud<crest::PointCurvature>& b) {
+  if (a.size() != b.size()) return -1;
+  int diff = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) diff += std::memcmp(&a[i], &b[i], sizeof(crest::PointCurvature)) != 0;
+  return diff;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr toPcl(const Eigen::Matrix3Xf& pts) {
+  auto c = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int i = 0; i < pts.cols(); ++i) c->push_back(pcl::PointXYZ(pts(0, i), pts(1, i), pts(2, i)));
+  return c;
+}
+
+TEST(PointCurvature, LayoutFieldsAndPcdRoundTrip) {
+  using crest::PointCurvature;
+  // The older fields kept their offsets; sigma_k comes last.
+  EXPECT_EQ(offsetof(PointCurvature, k_max), 32u);
+  EXPECT_EQ(offsetof(PointCurvature, quality), 76u);
+  EXPECT_EQ(offsetof(PointCurvature, sigma_k_max), 80u);
+  EXPECT_EQ(offsetof(PointCurvature, sigma_k_min), 84u);
+  std::vector<pcl::PCLPointField> fields;
+  pcl::for_each_type<typename pcl::traits::fieldList<PointCurvature>::type>(pcl::detail::FieldAdder<PointCurvature>(fields));
+  ASSERT_EQ(fields.size(), 20u);
+  EXPECT_EQ(fields[18].name, "sigma_k_max");
+  EXPECT_EQ(fields[18].offset, 80u);
+  EXPECT_EQ(fields[19].name, "sigma_k_min");
+  // Not estimated by default: never a silent zero.
+  const PointCurvature d;
+  EXPECT_TRUE(std::isnan(d.k_max) && std::isnan(d.sigma_k_max) && std::isnan(d.normal_x));
+  EXPECT_EQ(d.quality, unsigned(crest::EstimateQuality::FitFailed));
+
+  auto cloud = sphereCloud<pcl::PointXYZ>(800, 1.0f, 9);
+  (*cloud)[3].y = std::numeric_limits<float>::quiet_NaN();
+  crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+  est.setInputCloud(cloud);
+  est.setKSearch(20);
+  pcl::PointCloud<PointCurvature> out;
+  est.compute(out);
+  const std::string path = std::string(CREST_TEST_TMP_DIR) + "/point_curvature_roundtrip.pcd";
+  ASSERT_EQ(pcl::io::savePCDFileBinary(path, out), 0);
+  pcl::PointCloud<PointCurvature> back;
+  ASSERT_EQ(pcl::io::loadPCDFile(path, back), 0);
+  EXPECT_EQ(differingPoints(out, back), 0);  // sigma_k and the NaN point included, bit for bit
+  EXPECT_TRUE(std::isnan(back[3].k_max));
+  EXPECT_GT(back[4].sigma_k_min, 0.0f);
+  // A cloud written before the sigma_k fields existed: they load as NaN, the rest unchanged.
+  pcl::PCLPointCloud2 blob;
+  pcl::toPCLPointCloud2(out, blob);
+  blob.fields.resize(18);
+  pcl::PointCloud<PointCurvature> old;
+  pcl::fromPCLPointCloud2(blob, old);
+  ASSERT_EQ(old.size(), out.size());
+  EXPECT_TRUE(std::isnan(old[4].sigma_k_max) && std::isnan(old[4].sigma_k_min));
+  EXPECT_EQ(old[4].k_max, out[4].k_max);
+  EXPECT_EQ(old[4].quality, 0u);
+}
+
+// The class builds its graph on a Morton-sorted copy (as computeCurvature): on a randomly ordered
+// cloud the output is the same to the bit as the run in input order, index-aligned, and the same
+// on 1 and 2 threads; likewise with a PCL search method.
+TEST(CurvatureEstimation, ReorderChangesSpeedOnly) {
+  crest::SampleParams sp;
+  sp.count = 10000;
+  sp.seed = 4;
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);  // random order
+  const auto cloud = toPcl(s.points);
+  const auto run = [&](bool reorder, int threads, bool kdtree, pcl::PointCloud<crest::PointCurvature>& out) {
+    crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+    est.setInputCloud(cloud);
+    est.setKSearch(20);
+    est.setReorder(reorder);
+    est.setNumberOfThreads(threads);
+    if (kdtree) est.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
+    est.compute(out);
+    return est.getNeighborGraph();
+  };
+  pcl::PointCloud<crest::PointCurvature> sorted2, sorted1, plain, kd_sorted, kd_plain;
+  const auto g_sorted = run(true, 2, false, sorted2);
+  run(true, 1, false, sorted1);
+  const auto g_plain = run(false, 2, false, plain);
+  EXPECT_EQ(differingPoints(sorted2, sorted1), 0);
+  EXPECT_EQ(differingPoints(sorted2, plain), 0);
+  ASSERT_EQ(sorted2.size(), 10000u);
+  EXPECT_EQ(sorted2[1234].x, s.points(0, 1234));  // index-aligned with the input
+  EXPECT_EQ(sorted2.is_dense, plain.is_dense);
+  // The graph handed back is in input numbering; it visits in Morton order.
+  EXPECT_EQ(g_sorted->visit_order, crest::mortonOrder(s.points));
+  EXPECT_EQ(g_sorted->offsets, g_plain->offsets);
+  EXPECT_EQ(g_sorted->sq_dists, g_plain->sq_dists);
+  const auto g_kd = run(true, 2, true, kd_sorted);
+  run(false, 2, true, kd_plain);
+  EXPECT_EQ(differingPoints(kd_sorted, kd_plain), 0);
+  EXPECT_EQ(g_kd->indices.size(), g_plain->indices.size());
+  int valid = 0;
+  for (const auto& q : sorted2) valid += q.quality == 0;
+  EXPECT_GE(valid, 9990);
+}
+
+// setRadiusSearch runs what computeCurvature runs with a radius neighbourhood.
+TEST(CurvatureEstimation, RadiusSearchMatchesComputeCurvature) {
+  auto cloud = sphereCloud<pcl::PointXYZ>(3000, 1.0f, 6);
+  crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+  est.setInputCloud(cloud);
+  est.setRadiusSearch(0.15);
+  pcl::PointCloud<crest::PointCurvature> out;
+  est.compute(out);
+  Eigen::Matrix3Xf pts = cloud->getMatrixXfMap(3, 4, 0);
+  crest::CurvatureInput in;
+  in.points = &pts;
+  crest::CurvatureParams p;
+  p.neighborhood = crest::NeighborhoodParams::radiusSearch(0.15f);
+  const crest::CurvatureResult r = crest::computeCurvature(in, p);
+  int good = 0;
+  for (int i = 0; i < 3000; ++i) {
+    ASSERT_EQ(out[i].quality, r.field.quality[i]) << i;
+    if (out[i].quality != 0) continue;
+    ASSERT_EQ(out[i].k_max, r.field.k_max[i]) << i;
+    ASSERT_EQ(out[i].e_max, r.field.e_max[i]) << i;
+    ASSERT_EQ(out[i].sigma_k_min, r.field.sigma_k_min[i]) << i;
+    good += std::abs(out[i].k_max - 1.0f) < 0.01f && std::abs(out[i].k_min - 1.0f) < 0.01f;
+  }
+  EXPECT_GE(good, 2970);
+  EXPECT_EQ(est.getNeighborGraph()->indices, r.graph.indices);
+}
+
+TEST(CurvatureEstimation, MisSetInputsThrowNamingTheProblem) {
+  crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+  pcl::PointCloud<crest::PointCurvature> out;
+  const auto compute = [&] { est.compute(out); };
+  expectInvalid(compute, "setInputCloud");
+  auto cloud = sphereCloud<pcl::PointXYZ>(300, 1.0f, 2);
+  est.setInputCloud(cloud);
+  expectInvalid(compute, "neither setKSearch nor setRadiusSearch");
+  est.setKSearch(-3);
+  expectInvalid(compute, "setKSearch(-3)");
+  est.setKSearch(0);
+  est.setRadiusSearch(-0.5);
+  expectInvalid(compute, "setRadiusSearch(-0.5");
+  est.setRadiusSearch(std::numeric_limits<double>::quiet_NaN());
+  expectInvalid(compute, "setRadiusSearch(nan");
+  est.setRadiusSearch(0.3);
+  est.setKSearch(20);
+  expectInvalid(compute, "both setKSearch and setRadiusSearch");
+  est.setRadiusSearch(0.0);
+  auto normals = std::make_shared<pcl::PointCloud<pcl::Normal>>(10, 1);
+  est.setInputNormals(normals);
+  expectInvalid(compute, "input normals (10)");
+  est.setInputNormals(nullptr);
+  est.setIndices(pcl::IndicesPtr(new pcl::Indices{1, 300}));
+  expectInvalid(compute, "index 300 out of range (the input cloud has 300 points)");
+  est.setIndices(nullptr);
+  est.setNeighborGraph(std::make_shared<crest::NeighborGraph>());
+  expectInvalid(compute, "neighbour graph has 0 points");
+  est.setNeighborGraph(nullptr);
+  crest::JetParams bad;
+  bad.degree = 7;
+  est.setParams(bad);
+  expectInvalid(compute, "JetParams.degree");
+  est.setParams({});
+  EXPECT_NO_THROW(est.compute(out));
+  EXPECT_EQ(out.size(), 300u);
+  // An empty cloud: an empty, dense output (PCL's behaviour), no throw.
+  est.setInputCloud(std::make_shared<pcl::PointCloud<pcl::PointXYZ>>());
+  est.compute(out);
+  EXPECT_EQ(out.size(), 0u);
+  EXPECT_TRUE(out.is_dense);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 namespace {
@@ -18,6 +19,7 @@ using crest_test::sphereCloud;
 template <typename Estimator, typename Core>
 void checkFacade(Core core) {
   auto cloud = sphereCloud<pcl::PointXYZ>(3000, 2.0f, 3);
+  (*cloud)[17].z = std::numeric_limits<float>::quiet_NaN();  // a hole: NaN out, flagged
   Estimator est;
   est.setInputCloud(cloud);
   est.setKSearch(20);
@@ -34,6 +36,10 @@ void checkFacade(Core core) {
   }
   EXPECT_GE(good, int(0.98 * out.size()));
   EXPECT_GE(outward, good);
+  EXPECT_FALSE(out.is_dense);
+  EXPECT_EQ(out[17].quality, unsigned(crest::EstimateQuality::NonFinitePoint));
+  EXPECT_TRUE(std::isnan(out[17].k_max) && std::isnan(out[17].e_min) && std::isnan(out[17].normal_x));
+  EXPECT_TRUE(std::isnan(out[18].sigma_k_max));  // no fit covariance: NaN, consumers fall back
 
   // Functional core on the graph and the normals the facade used: identical numbers.
   const auto graph = est.getNeighborGraph();

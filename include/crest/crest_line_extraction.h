@@ -5,6 +5,7 @@
 //   ex.setInputCloud(cloud);
 //   ex.setInputCurvatures(curvatures);   // same size and order as cloud
 //   ex.setKSearch(20);                   // or setNeighborGraph(graph) to reuse the estimator's
+//                                        // (then the same lines as `crest extract`)
 //   crest::CrestLines lines;
 //   ex.compute(lines);
 //
@@ -17,14 +18,26 @@
 #include <crest/point_types.h>
 
 #include <pcl/point_cloud.h>
+#include <pcl/pcl_base.h>
 #include <pcl/point_types.h>
 
 #include <memory>
+#include <vector>
 
 namespace crest {
 
-/// CurvatureField from a PointCurvature cloud (quality != 0 or non-finite fields: invalid).
+/// CurvatureField from a PointCurvature cloud (quality != 0 or non-finite fields: invalid),
+/// sigma_k included.
 CurvatureField toCurvatureField(const pcl::PointCloud<PointCurvature>& cloud);
+
+namespace detail {
+/// Old -> new label of a subset of 0..n-1 (-1: not in it). Throws std::invalid_argument (prefixed
+/// `who`) on an index out of range or given twice.
+std::vector<int> subsetLabels(const pcl::Indices& indices, int n, const char* who);
+/// The graph restricted to the subset: row r is row indices[r] without the neighbours outside
+/// it, relabelled by `labels` (subsetLabels); neighbour order and distances kept.
+NeighborGraph restrictGraph(const NeighborGraph& graph, const pcl::Indices& indices, const std::vector<int>& labels);
+}  // namespace detail
 
 template <typename PointT>
 class CrestLineExtraction {
@@ -35,12 +48,25 @@ class CrestLineExtraction {
   using CurvatureCloudConstPtr = typename CurvatureCloud::ConstPtr;
 
   void setInputCloud(const CloudConstPtr& cloud) { cloud_ = cloud; }
+  /// One curvature per cloud point, or one per index of setIndices (what the estimators write
+  /// with the same indices). Optional when PointT is PointCurvature: the cloud's own fields.
   void setInputCurvatures(const CurvatureCloudConstPtr& curvatures) { curvatures_ = curvatures; }
-  /// Optional: the graph the curvatures were estimated on (else a kNN graph is built).
+  /// Extract on this subset of the cloud only (each index once); the lines then lie on it.
+  void setIndices(const pcl::IndicesConstPtr& indices) { indices_ = indices; }
+  /// Optional: the graph the curvatures were estimated on, over the whole cloud (with
+  /// setIndices, its restriction to them is used). Else a graph is built (setKSearch /
+  /// setRadiusSearch) over the points extracted on.
   void setNeighborGraph(std::shared_ptr<const NeighborGraph> graph) { graph_ = std::move(graph); }
-  /// Neighbours per point of the graph built when none is set (default 20).
-  void setKSearch(int k) { k_ = k; }
-  int getKSearch() const { return k_; }
+  /// Neighbours per point of the graph built when none is set (default 20). Replaces a radius.
+  void setKSearch(int k) { neighborhood_ = NeighborhoodParams::knn(k); }
+  /// All neighbours within r for the graph built when none is set. Replaces k.
+  void setRadiusSearch(double r) { neighborhood_ = NeighborhoodParams::radiusSearch(static_cast<float>(r)); }
+  /// 0 when a radius is set.
+  int getKSearch() const { return neighborhood_.mode == NeighborhoodParams::Mode::Knn ? neighborhood_.k : 0; }
+  /// 0 when k is set.
+  double getRadiusSearch() const {
+    return neighborhood_.mode == NeighborhoodParams::Mode::Radius ? neighborhood_.radius : 0.0;
+  }
 
   void setParams(const CrestLineParams& params) { params_ = params; }
   const CrestLineParams& getParams() const { return params_; }
@@ -64,8 +90,9 @@ class CrestLineExtraction {
  private:
   CloudConstPtr cloud_;
   CurvatureCloudConstPtr curvatures_;
+  pcl::IndicesConstPtr indices_;
   std::shared_ptr<const NeighborGraph> graph_;
-  int k_ = 20;
+  NeighborhoodParams neighborhood_ = NeighborhoodParams::knn(20);
   CrestLineParams params_;
   ProgressCallback progress_;
 };

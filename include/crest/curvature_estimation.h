@@ -25,12 +25,47 @@
 
 #include <Eigen/Core>
 
+#include <functional>
 #include <memory>
 
 namespace crest {
 
+namespace detail {
+
+/// The non-template half of every estimator facade's compute() (src/curvature_estimation.cpp):
+/// the facade packs the cloud (and builds the graph itself only through a PCL search method);
+/// this builds crest's own graph otherwise, runs the stages on a Morton-sorted copy the way
+/// computeCurvature does (CurvatureParams::reorder, src/detail/relabel.h) and scatters the
+/// result back to input order.
+struct FacadeProblem {
+  const Eigen::Matrix3Xf* points = nullptr;    ///< the whole input cloud
+  const Eigen::Matrix3Xf* normals = nullptr;   ///< input normals, used as given (null: PCA normals)
+  std::shared_ptr<const NeighborGraph> graph;  ///< a graph over the input order (null: build one)
+  bool users_graph = false;  ///< `graph` came from setNeighborGraph: used as it is, never relabelled
+  NeighborhoodParams neighborhood;  ///< the graph built when none is given
+  int wide_k = 0;  ///< jets: if > neighborhood.k (kNN), the first-scale graph from the same search
+  NormalParams normal_params;       ///< orientation of the PCA normals (viewpoint)
+  bool reorder = true;              ///< run on a Morton-sorted copy unless the graph is the user's
+  int threads = 0;
+};
+/// One estimator core on points, graph and normal guesses in one labelling; `wide` is null or a
+/// kNN graph FacadeProblem::wide_k wide over the same points.
+using FacadeEstimator = std::function<CurvatureField(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                                     const Eigen::Matrix3Xf& normals, const NeighborGraph* wide)>;
+struct FacadeResult {
+  CurvatureField field;                        ///< input order
+  std::shared_ptr<const NeighborGraph> graph;  ///< input order (visit_order: the Morton order if sorted)
+};
+FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& estimator);
+
+}  // namespace detail
+
 /// Inputs, neighbourhoods, normals and output packing shared by all estimators. Not virtual:
-/// subclasses call prepare() and writeOutput() from their own compute().
+/// subclasses call run() from their own compute() with their estimator core.
+///
+/// Neighbourhoods are always k-d tree (or search method) ones, also on organized clouds: for a
+/// depth image pass buildOrganizedNeighborGraph() through setNeighborGraph (what
+/// computeCurvature does for organized input).
 template <typename PointInT, typename PointNT, typename PointOutT = PointCurvature>
 class CurvatureEstimationBase {
  public:
@@ -47,16 +82,18 @@ class CurvatureEstimationBase {
   /// the fits. Without them normals are estimated (PCA over the graph) and oriented outward
   /// (towards the viewpoint if one was set).
   void setInputNormals(const PointCloudNConstPtr& normals) { normals_ = normals; }
-  /// Compute only these points; the output then has one point per index, in this order.
+  /// Output only these points: one output point per index, in this order (duplicates allowed).
+  /// The neighbourhoods still come from the whole cloud.
   void setIndices(const pcl::IndicesConstPtr& indices) { indices_ = indices; }
   /// Used to build the neighbour graph (k or radius queries for every input point). Without
   /// one, crest's own FLANN k-d tree is used (faster, same neighbourhoods).
   void setSearchMethod(const SearchMethodPtr& search) { search_ = search; }
-  /// k nearest neighbours (self excluded). Mutually exclusive with setRadiusSearch.
+  /// k nearest neighbours (self excluded; 0 = not used). Mutually exclusive with setRadiusSearch.
   void setKSearch(int k) { k_ = k; }
-  /// All neighbours within r. Mutually exclusive with setKSearch.
+  /// All neighbours within r (0 = not used). Mutually exclusive with setKSearch.
   void setRadiusSearch(double r) { radius_ = r; }
-  /// Reuse a graph over the whole input cloud (k / radius / search method are then ignored).
+  /// Reuse a graph over the whole input cloud (k / radius / search method are then ignored;
+  /// the stages run in its numbering: no reordering).
   void setNeighborGraph(std::shared_ptr<const NeighborGraph> graph) { graph_ = std::move(graph); }
   /// Sensor origin for normal orientation when no input normals are given.
   void setViewPoint(float vx, float vy, float vz) {
@@ -65,24 +102,24 @@ class CurvatureEstimationBase {
   }
   /// <= 0: OpenMP default. Results do not depend on it.
   void setNumberOfThreads(int threads) { threads_ = threads; }
+  /// Run the stages on a Morton-sorted copy of the cloud when the graph is built here (default
+  /// on, as CurvatureParams::reorder): speed only, the output is the same (up to the order of
+  /// exactly tied neighbour distances) and index-aligned with the input either way.
+  void setReorder(bool reorder) { reorder_ = reorder; }
 
   int getKSearch() const { return k_; }
   double getRadiusSearch() const { return radius_; }
-  /// The graph used by the last compute() (over the whole input cloud).
+  bool getReorder() const { return reorder_; }
+  /// The graph used by the last compute() (over the whole input cloud, in input numbering).
   std::shared_ptr<const NeighborGraph> getNeighborGraph() const { return graph_used_; }
 
  protected:
-  struct Prepared {
-    Eigen::Matrix3Xf points;   ///< the whole input cloud
-    Eigen::Matrix3Xf normals;  ///< oriented normal guesses (NaN where none)
-    std::shared_ptr<const NeighborGraph> graph;
-  };
-  /// Validates the inputs (throws std::invalid_argument like PCL's initCompute errors), packs
-  /// the cloud, gets the graph and the normal guesses.
-  Prepared prepare();
-  /// Index-aligned output: one point per input point (or per index), header copied, NaN fields
-  /// and a quality code where the field is invalid; is_dense iff every point is valid.
-  void writeOutput(const CurvatureField& field, const Prepared& prep, PointCloudOut& output) const;
+  /// Validates the inputs (throws std::invalid_argument naming the problem, where PCL's
+  /// initCompute logs), packs the cloud, runs `estimator` through detail::runFacade and writes
+  /// the index-aligned output: one point per input point (or per index), header copied, NaN
+  /// fields and a quality code where the estimate is invalid; is_dense iff every point is valid.
+  /// `wide_k`: see FacadeProblem (0: none).
+  void run(PointCloudOut& output, int wide_k, const detail::FacadeEstimator& estimator);
 
   PointCloudInConstPtr input_;
   PointCloudNConstPtr normals_;
@@ -92,14 +129,22 @@ class CurvatureEstimationBase {
   int k_ = 0;
   double radius_ = 0.0;
   int threads_ = 0;
+  bool reorder_ = true;
   bool has_viewpoint_ = false;
   Eigen::Vector3f viewpoint_{0, 0, 0};
+
+ private:
+  std::shared_ptr<const NeighborGraph> searchGraph(const Eigen::Matrix3Xf& points);
 
  public:
   PCL_MAKE_ALIGNED_OPERATOR_NEW
 };
 
-/// Robust jet fitting (see crest/jet_fit.h) behind the PCL-style interface.
+/// Robust jet fitting (see crest/jet_fit.h) behind the PCL-style interface. With its own graph
+/// (no setNeighborGraph / setSearchMethod) it runs exactly what computeCurvature runs (one
+/// kNN search jet_neighbors wide for the first jets, Morton reorder): without input normals the
+/// same output, bit for bit, as computeCurvature with the same k (or radius), JetParams and
+/// viewpoint, so the same crest lines as `crest extract`.
 template <typename PointInT, typename PointNT, typename PointOutT = PointCurvature>
 class JetCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointNT, PointOutT> {
  public:
@@ -110,9 +155,10 @@ class JetCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointNT,
   const JetParams& getParams() const { return params_; }
   /// Fills `output`; throws std::invalid_argument on missing or inconsistent inputs.
   void compute(PointCloudOut& output) {
-    const typename Base::Prepared prep = this->prepare();
-    const CurvatureField field = estimateJetCurvature(prep.points, *prep.graph, prep.normals, params_, this->threads_);
-    this->writeOutput(field, prep, output);
+    params_.validate();
+    this->run(output, params_.jet_neighbors,
+              [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
+                     const NeighborGraph* wide) { return estimateJetCurvature(p, g, n, params_, this->threads_, {}, wide); });
   }
 
  private:

@@ -26,9 +26,9 @@ class TensorCurvatureEstimation : public CurvatureEstimationBase<PointInT, Point
   const TensorParams& getParams() const { return params_; }
   /// Fills `output`; throws std::invalid_argument on missing or inconsistent inputs.
   void compute(PointCloudOut& output) {
-    const typename Base::Prepared prep = this->prepare();
-    const CurvatureField field = estimateTensorCurvature(prep.points, *prep.graph, prep.normals, params_, this->threads_);
-    this->writeOutput(field, prep, output);
+    params_.validate();
+    this->run(output, 0, [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
+                                const NeighborGraph*) { return estimateTensorCurvature(p, g, n, params_, this->threads_); });
   }
 
  private:

@@ -1,7 +1,12 @@
 // A downstream project: finds the installed package, builds a neighbour graph on a tiny
-// grid and checks it, so the installed headers, library and dependencies all resolve.
+// grid and checks it, so the installed headers, library and dependencies all resolve; then runs
+// the PCL-style jet estimator (compiled in the library, extern template here) on a sphere, so the
+// library and this translation unit agree on crest::PointCurvature's layout (a mismatch would
+// scramble the fields read back here).
+#include <crest/curvature_estimation.h>
 #include <crest/neighbor_graph.h>
 
+#include <cmath>
 #include <cstdio>
 
 int main() {
@@ -12,6 +17,31 @@ int main() {
     std::fprintf(stderr, "crest_consumer: unexpected neighbour graph\n");
     return 1;
   }
-  std::printf("crest_consumer: ok (%lld edges)\n", static_cast<long long>(g.numEdges()));
+
+  // 2000 points on the unit sphere (Fibonacci spiral): k_max = k_min = 1, outward normals.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  const int n = 2000;
+  for (int i = 0; i < n; ++i) {
+    const double z = 1.0 - 2.0 * (i + 0.5) / n, r = std::sqrt(1.0 - z * z), phi = 2.399963229728653 * i;
+    cloud->push_back(pcl::PointXYZ(float(r * std::cos(phi)), float(r * std::sin(phi)), float(z)));
+  }
+  crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+  est.setInputCloud(cloud);
+  est.setKSearch(20);
+  pcl::PointCloud<crest::PointCurvature> out;
+  est.compute(out);
+  int good = 0;
+  for (int i = 0; i < n; ++i) {
+    const crest::PointCurvature& q = out[i];
+    good += q.quality == 0 && q.x == (*cloud)[i].x && std::abs(q.k_max - 1.0f) < 0.01f &&
+            std::abs(q.k_min - 1.0f) < 0.01f && q.normal_x * q.x + q.normal_y * q.y + q.normal_z * q.z > 0.99f &&
+            q.sigma_k_max > 0.0f && q.sigma_k_max < 0.01f && q.sigma_k_min > 0.0f && q.sigma_k_min < 0.01f;
+  }
+  if (good < n * 99 / 100) {
+    std::fprintf(stderr, "crest_consumer: %d of %d sphere points with k = 1 and a small sigma_k\n", good, n);
+    return 1;
+  }
+  std::printf("crest_consumer: ok (%lld edges; sphere %d / %d points k = 1, sizeof(PointCurvature) %zu)\n",
+              static_cast<long long>(g.numEdges()), good, n, sizeof(crest::PointCurvature));
   return 0;
 }
