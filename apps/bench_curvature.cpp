@@ -81,6 +81,7 @@ int main(int argc, char** argv) {
     cp.neighborhood = crest::NeighborhoodParams::knn(k);
     cp.threads = threads;
     cp.reorder = reorder;
+    cp.keep_graph = false;  // as crest curvature runs it (the field is all it writes)
     crest::CurvatureInput in;
     in.points = &d.points;
     crest::CurvatureResult r = crest::computeCurvature(in, cp);

@@ -174,7 +174,8 @@ int runCurvature(const Args& args) {
   if (!args.has("output")) throw UsageError("missing -o OUT (.ply, .pcd, .xyz, .txt or .csv)");
   const std::string out = args.str("output");
   requireExtension("-o", out, pointFileExtensions());
-  const CurvatureParams params = curvatureParams(args);
+  CurvatureParams params = curvatureParams(args);
+  params.keep_graph = false;  // only the field is written
   const PlyEncoding enc = args.flag("ascii") ? PlyEncoding::Ascii : PlyEncoding::BinaryLittleEndian;
   checkOutputPath(out, {path});
 

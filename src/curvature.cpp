@@ -55,6 +55,16 @@ NormalResult restored(const NormalResult& r, const detail::VisitOrder& v, int th
 // The stages on the cloud as given (computeCurvature has validated the input).
 CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& params);
 
+// CurvatureParams::keep_graph off: graph and normal guesses emptied (as the reordered path
+// leaves them), so the result does not depend on whether the cloud was reordered.
+CurvatureResult dropGraph(CurvatureResult r, const CurvatureParams& params) {
+  if (!params.keep_graph) {
+    r.graph = NeighborGraph{};
+    r.normals = NormalResult{};
+  }
+  return r;
+}
+
 }  // namespace
 
 CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams& params) {
@@ -74,14 +84,14 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
       for (int v : t)
         if (v < 0 || v >= n) throw std::invalid_argument("computeCurvature: a triangle indexes a missing point");
   const bool organized = in.height > 1 && std::int64_t(in.width) * in.height == n;
-  if (!params.reorder || organized) return runStages(in, params);
+  if (!params.reorder || organized) return dropGraph(runStages(in, params), params);
 
   // Morton order: on a randomly ordered cloud (scans merged, sampled, shuffled) the neighbours of
   // a point sit anywhere in memory and every stage waits on cache misses; sorted, they are near.
   auto t0 = std::chrono::steady_clock::now();
   const int threads = detail::resolveThreads(params.threads);
   const detail::VisitOrder v = detail::relabelling(mortonOrder(pts));  // v.order[new] = old
-  if (v.identity) return runStages(in, params);  // already in order: nothing to copy
+  if (v.identity) return dropGraph(runStages(in, params), params);  // already in order: nothing to copy
   const Eigen::Matrix3Xf sorted_points = detail::gatherColumns(pts, v, threads);
   Eigen::Matrix3Xf sorted_normals;
   std::vector<std::array<int, 3>> sorted_triangles;
@@ -104,11 +114,15 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
   t0 = std::chrono::steady_clock::now();
   CurvatureResult res;
   res.field = detail::scatterField(sres.field, v, threads);
-  res.normals = restored(sres.normals, v, threads);
-  // Rows and distances kept, so rows stay sorted by distance; the Morton order becomes the
-  // graph's visit order.
-  res.graph = detail::relabelGraph(sres.graph, detail::inverted(v), threads);
-  res.graph.visit_order = v.order;
+  if (params.keep_graph) {
+    res.normals = restored(sres.normals, v, threads);
+    // Rows and distances kept, so rows stay sorted by distance; the Morton order becomes the
+    // graph's visit order.
+    res.graph = detail::relabelGraph(sres.graph, detail::inverted(v), threads);
+    res.graph.visit_order = v.order;
+  } else {
+    res.graph = NeighborGraph{};
+  }
   const double restore_seconds = secondsSince(t0);
   // Kept to the three stages callers know: reordering counts as neighbour search, restoring as
   // the estimator's output.
@@ -137,7 +151,9 @@ CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& param
              params.jet.jet_neighbors > params.neighborhood.k) {
     // The first jets want jet_neighbors nearest: one kNN search that wide, cut to k for the
     // graph, costs less than finding the extra ones through the rings of the k graph.
-    NestedKnnGraphs both = buildNestedKnnGraphs(pts, params.neighborhood.k, params.jet.jet_neighbors, params.threads);
+    // The jets read the wide rows' indices only: no distances for them.
+    NestedKnnGraphs both =
+        buildNestedKnnGraphs(pts, params.neighborhood.k, params.jet.jet_neighbors, params.threads, false);
     jet_graph = std::move(both.wide);
     res.graph = std::move(both.narrow);
   } else {

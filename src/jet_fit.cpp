@@ -400,7 +400,10 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // Its residual, in units of the local sample spacing, says how noisy the neighbourhood is.
   std::vector<float> eta(n, std::numeric_limits<float>::quiet_NaN());
   std::vector<float> spacing(n, std::numeric_limits<float>::quiet_NaN());
-  const std::vector<int> order = mortonOrder(points);
+  // The graph's visit order when it has one (computeCurvature's graph: the Morton order it
+  // searched in), else computed here: any order gives the same bits, only the speed differs.
+  const std::vector<int> own_order = graph.visit_order.size() == std::size_t(n) ? std::vector<int>() : mortonOrder(points);
+  const std::vector<int>& order = own_order.empty() ? graph.visit_order : own_order;
   const double f1 = params.adaptive_scale ? 0.5 : 1.0;
   forEachPoint(points, normal_guess, graph, jet_graph, threads, order, progress, 0.0, f1, [&](PointFitter& f, int i) {
     const EstimateQuality q = f.load(i, params.jet_neighbors, params);
@@ -435,7 +438,9 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // a derivative more, gets the largest one. curvature_scale: k and t at degree scale_degree on
   // a per-point K that shrinks with the curvature (JetParams::scale_neighbors), with the
   // osculating-circle correction; e on extremality_factor x as many.
-  CurvatureField out = field;
+  // Refits overwrite the first jets in place: pass 2 reads field only at the point it writes
+  // (the neighbourhood medians read eta / spacing), so no copy of the field is needed.
+  CurvatureField& out = field;
   forEachPoint(points, normal_guess, graph, nullptr, threads, order, progress, f1, 1.0, [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
     // Local noise level and spacing: medians over the point and its graph neighbours (an
@@ -526,7 +531,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       out.e_min[i] = static_cast<float>(detail::extremalityAlong(je, t_min));
     }
   });
-  return out;
+  return field;
 }
 
 

@@ -123,13 +123,13 @@ struct KnnIndex {
 };
 
 // CSR layout of a kNN graph with `per` neighbours for every finite point.
-NeighborGraph knnLayout(const Eigen::Matrix3Xf& points, int per) {
+NeighborGraph knnLayout(const Eigen::Matrix3Xf& points, int per, bool distances = true) {
   const int n = static_cast<int>(points.cols());
   NeighborGraph g;
   g.offsets.assign(n + 1, 0);
   for (int i = 0; i < n; ++i) g.offsets[i + 1] = g.offsets[i] + (finitePoint(points, i) ? per : 0);
   g.indices.resize(g.offsets.back());
-  g.sq_dists.resize(g.offsets.back());
+  if (distances) g.sq_dists.resize(g.offsets.back());
   return g;
 }
 
@@ -138,8 +138,9 @@ NeighborGraph knnLayout(const Eigen::Matrix3Xf& points, int per) {
 // or the farthest when duplicates crowd self out), so the CSR layout is known up front and each
 // query writes its row in place. The tree is searched through findNeighbors with a reused result
 // set: the Matrix interface would open an OpenMP region and allocate a result set per query.
+// wide_distances false: wide.sq_dists stays empty.
 void searchKnn(const Eigen::Matrix3Xf& points, int k, int threads, NeighborGraph& wide, int narrow_k,
-               NeighborGraph* narrow) {
+               NeighborGraph* narrow, bool wide_distances = true) {
   const int n = static_cast<int>(points.cols());
   const KnnIndex tree(points);
   const int nf = tree.size();
@@ -150,7 +151,7 @@ void searchKnn(const Eigen::Matrix3Xf& points, int k, int threads, NeighborGraph
   }
   const int want = std::min(k + 1, nf);
   const int cut = std::min(narrow_k, want - 1);
-  wide = knnLayout(points, want - 1);
+  wide = knnLayout(points, want - 1, wide_distances);
   if (narrow) *narrow = knnLayout(points, cut);
   // Query in Morton order: consecutive queries touch the same tree nodes.
   const std::vector<int> order = mortonOrder(points);
@@ -179,10 +180,13 @@ void searchKnn(const Eigen::Matrix3Xf& points, int k, int threads, NeighborGraph
       // Ties (duplicates, grids) in a fixed order whatever the tree did: distance, then index.
       std::sort(row.begin(), row.end());
       std::int64_t out = wide.offsets[i];
-      for (const auto& [d, j] : row) {
-        wide.indices[out] = j;
-        wide.sq_dists[out++] = d;
-      }
+      if (wide_distances)
+        for (const auto& [d, j] : row) {
+          wide.indices[out] = j;
+          wide.sq_dists[out++] = d;
+        }
+      else
+        for (const auto& dj : row) wide.indices[out++] = dj.second;
       if (narrow) {
         std::int64_t out2 = narrow->offsets[i];
         for (int t = 0; t < cut; ++t) {
@@ -240,11 +244,12 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
   return g;
 }
 
-NestedKnnGraphs buildNestedKnnGraphs(const Eigen::Matrix3Xf& points, int k, int wide, int threads) {
+NestedKnnGraphs buildNestedKnnGraphs(const Eigen::Matrix3Xf& points, int k, int wide, int threads,
+                                     bool wide_distances) {
   NeighborhoodParams::knn(k).validate();
   NeighborhoodParams::knn(wide).validate();
   NestedKnnGraphs g;
-  searchKnn(points, std::max(k, wide), threads, g.wide, k, &g.narrow);
+  searchKnn(points, std::max(k, wide), threads, g.wide, k, &g.narrow, wide_distances);
   return g;
 }
 

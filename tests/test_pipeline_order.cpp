@@ -21,16 +21,16 @@ namespace {
 
 bool sameBits(float a, float b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-// Points whose output differs in any bit of any field.
-int differingPoints(const CurvatureResult& a, const CurvatureResult& b) {
+// Points whose output differs in any bit of any field (and of the normal guesses, if asked).
+int differingPoints(const CurvatureResult& a, const CurvatureResult& b, bool guesses = true) {
   const int n = a.field.size();
   int diff = 0;
   for (int i = 0; i < n; ++i) {
-    bool same = a.field.quality[i] == b.field.quality[i] && a.normals.valid[i] == b.normals.valid[i];
+    bool same = a.field.quality[i] == b.field.quality[i] && (!guesses || a.normals.valid[i] == b.normals.valid[i]);
     for (int c = 0; c < 3 && same; ++c)
       same = sameBits(a.field.normal(c, i), b.field.normal(c, i)) && sameBits(a.field.t_max(c, i), b.field.t_max(c, i)) &&
              sameBits(a.field.t_min(c, i), b.field.t_min(c, i)) &&
-             sameBits(a.normals.normals(c, i), b.normals.normals(c, i));
+             (!guesses || sameBits(a.normals.normals(c, i), b.normals.normals(c, i)));
     same = same && sameBits(a.field.k_max[i], b.field.k_max[i]) && sameBits(a.field.k_min[i], b.field.k_min[i]) &&
            sameBits(a.field.e_max[i], b.field.e_max[i]) && sameBits(a.field.e_min[i], b.field.e_min[i]) &&
            sameBits(a.field.residual[i], b.field.residual[i]) &&
@@ -73,10 +73,11 @@ bool onlyTiesDiffer(const NeighborGraph& a, const NeighborGraph& b, int i) {
   return true;
 }
 
-CurvatureResult run(const Eigen::Matrix3Xf& pts, bool reorder, int threads) {
+CurvatureResult run(const Eigen::Matrix3Xf& pts, bool reorder, int threads, bool keep_graph = true) {
   CurvatureParams p;
   p.reorder = reorder;
   p.threads = threads;
+  p.keep_graph = keep_graph;
   CurvatureInput in;
   in.points = &pts;
   return computeCurvature(in, p);
@@ -111,6 +112,14 @@ TEST(PipelineOrder, ReorderedRunMatchesTheInputOrderRun) {
   // The restored graph visits in Morton order, numbered as the input.
   ASSERT_EQ(sorted2.graph.visit_order.size(), 100000u);
   EXPECT_EQ(sorted2.graph.visit_order, mortonOrder(s.points));
+  // keep_graph off (as crest curvature runs it): the same field bit for bit, reordered or not,
+  // and neither graph nor normal guesses.
+  for (bool reorder : {true, false}) {
+    const CurvatureResult lean = run(s.points, reorder, 2, false);
+    EXPECT_EQ(differingPoints(lean, sorted2, false), 0) << "reorder " << reorder;
+    EXPECT_EQ(lean.graph.size(), 0);
+    EXPECT_EQ(lean.normals.normals.cols(), 0);
+  }
 }
 
 TEST(PipelineOrder, TrianglesAndFileNormalsFollowThePoints) {

@@ -45,6 +45,11 @@ struct CurvatureParams {
   /// memory. Speed only: the output is the same up to the order of exactly tied neighbour
   /// distances (tests/test_pipeline_order.cpp measures how many points that changes).
   bool reorder = true;
+  /// Fill CurvatureResult::graph and ::normals. Off, both are left empty and the pipeline skips
+  /// moving them back to input order (on a 1M-point random-order cloud that restore, a
+  /// relabelled copy of the 20-NN graph, cost ~10% of the run); crest curvature, which writes the
+  /// field only, turns it off. The field is the same either way.
+  bool keep_graph = true;
   ProgressCallback progress;  ///< stage names "neighbors", "normals", "curvature"
 };
 
@@ -61,8 +66,8 @@ struct CurvatureInput {
 };
 
 struct CurvatureResult {
-  NeighborGraph graph;    ///< input order (its visit_order is the Morton order)
-  NormalResult normals;   ///< the oriented PCA normals the estimator started from
+  NeighborGraph graph;    ///< input order (its visit_order is the Morton order); empty unless keep_graph
+  NormalResult normals;   ///< the oriented PCA normals the estimator started from; empty unless keep_graph
   CurvatureField field;   ///< per point, input order
   std::vector<std::pair<std::string, double>> stage_seconds;  ///< wall time per stage
 };

@@ -85,7 +85,10 @@ NeighborGraph buildNeighborGraph(const Eigen::Matrix3Xf& points, const Neighborh
 struct NestedKnnGraphs {
   NeighborGraph wide, narrow;
 };
-NestedKnnGraphs buildNestedKnnGraphs(const Eigen::Matrix3Xf& points, int k, int wide, int threads = 0);
+/// wide_distances false leaves wide.sq_dists empty (a graph whose indices only are read, e.g. the
+/// jets' rows: on 1M points at 26 neighbours that saves 100 MB written and paged in).
+NestedKnnGraphs buildNestedKnnGraphs(const Eigen::Matrix3Xf& points, int k, int wide, int threads = 0,
+                                     bool wide_distances = true);
 
 /// Neighbours of an organized cloud (width x height, row-major) from the pixel window;
 /// NaN pixels are skipped, depth discontinuities cut. At most params.k nearest are kept
