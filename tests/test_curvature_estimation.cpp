@@ -226,6 +226,35 @@ TEST(PointCurvature, LayoutFieldsAndPcdRoundTrip) {
   EXPECT_EQ(old[4].quality, 0u);
 }
 
+// Input normals with holes (NaN or zero where PCL's NormalEstimation failed): those points get
+// the PCA normal signed like the given normals around them, so k keeps the given orientation
+// (a random sign there would flip k from +1/R to -1/R).
+TEST(CurvatureEstimation, MissingInputNormalsFollowTheGivenOrientation) {
+  auto cloud = sphereCloud<pcl::PointXYZ>(3000, 1.0f, 8);
+  for (const float sign : {1.0f, -1.0f}) {
+    auto normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
+    for (std::size_t i = 0; i < cloud->size(); ++i) {
+      const auto& p = (*cloud)[i];
+      normals->push_back(pcl::Normal(sign * p.x, sign * p.y, sign * p.z));
+      if (i % 7 == 0) (*normals)[i].normal_x = std::numeric_limits<float>::quiet_NaN();
+      if (i % 7 == 3) (*normals)[i].normal_x = (*normals)[i].normal_y = (*normals)[i].normal_z = 0.0f;
+    }
+    crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+    est.setInputCloud(cloud);
+    est.setInputNormals(normals);
+    est.setKSearch(20);
+    pcl::PointCloud<crest::PointCurvature> out;
+    est.compute(out);
+    int right = 0, holes = 0;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (i % 7 != 0 && i % 7 != 3) continue;
+      ++holes;
+      right += out[i].quality == 0 && std::abs(out[i].k_max - sign) < 0.01f && std::abs(out[i].k_min - sign) < 0.01f;
+    }
+    EXPECT_EQ(right, holes) << "sign " << sign;
+  }
+}
+
 // The class builds its graph on a Morton-sorted copy (as computeCurvature): on a randomly ordered
 // cloud the output is the same to the bit as the run in input order, index-aligned, and the same
 // on 1 and 2 threads; likewise with a PCL search method.

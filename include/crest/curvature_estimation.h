@@ -80,7 +80,8 @@ class CurvatureEstimationBase {
   void setInputCloud(const PointCloudInConstPtr& cloud) { input_ = cloud; }
   /// Optional normals (one per input point): their signs orient the result and they seed
   /// the fits. Without them normals are estimated (PCA over the graph) and oriented outward
-  /// (towards the viewpoint if one was set).
+  /// (towards the viewpoint if one was set). Where a given normal is NaN or zero (at a finite
+  /// point), the PCA normal is used, signed like the given normals of its neighbours.
   void setInputNormals(const PointCloudNConstPtr& normals) { normals_ = normals; }
   /// Output only these points: one output point per index, in this order (duplicates allowed).
   /// The neighbourhoods still come from the whole cloud.
