@@ -70,8 +70,8 @@ FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& esti
   } else if (!graph) {
     const NeighborhoodParams& np = problem.neighborhood;
     if (np.mode == NeighborhoodParams::Mode::Knn && problem.wide_k > np.k) {
-      // As computeCurvature: the first jets read the wider rows of the same search.
-      NestedKnnGraphs both = buildNestedKnnGraphs(points, np.k, problem.wide_k, threads);
+      // As computeCurvature: the first jets read the wider rows (indices only) of the same search.
+      NestedKnnGraphs both = buildNestedKnnGraphs(points, np.k, problem.wide_k, threads, false);
       built = std::move(both.narrow);
       wide = std::move(both.wide);
     } else {
