@@ -200,14 +200,16 @@ TEST(CrestLineExtraction, NanPointsAreSkipped) {
 
 // The PCL path (JetCurvatureEstimation -> PointCurvature -> CrestLineExtraction) on a noisy
 // cloud gives what `crest extract` computes (computeCurvature + extractCrestLines): the same
-// fields to the bit, sigma_k included, hence the same lines. Without sigma_k in the point type
-// the significance test falls back to the local spread of k and keeps other lines.
+// fields to the bit, sigma_k included, hence the same lines. A noisy cylinder (a Dupin cyclide:
+// no line is salient, issue 5 wants < 2 % of the unfiltered length kept) keeps nothing; without
+// sigma_k in the point type (the class path before) the significance test fell back to the
+// local spread of k and kept a spurious line (measured: 1 line, 0.872 of 33.5 = 2.6 %).
 TEST(CrestLineExtraction, PclPathMatchesTheCoreOnANoisyCloud) {
   crest::SampleParams sp;
-  sp.count = 5000;
+  sp.count = 8000;
   sp.seed = 11;
   sp.noise = 0.2;
-  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("cylinder"), sp);
   auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   for (int i = 0; i < s.size(); ++i) cloud->push_back(pcl::PointXYZ(s.points(0, i), s.points(1, i), s.points(2, i)));
 
@@ -243,22 +245,22 @@ TEST(CrestLineExtraction, PclPathMatchesTheCoreOnANoisyCloud) {
   ex.setNeighborGraph(est.getNeighborGraph());
   crest::CrestLines lines;
   ex.compute(lines);
-  std::printf("noisy ellipsoid 5k: core %d lines (length %.3f), PCL path %d lines (length %.3f), noise_k %.4f / %.4f\n",
-              core_lines.size(), core_lines.totalLength(), lines.size(), lines.totalLength(), core_lines.report.noise_k,
-              lines.report.noise_k);
-  ASSERT_GE(core_lines.size(), 1);
-  expectSameLines(lines, core_lines);
-  EXPECT_EQ(lines.report.noise_k, core_lines.report.noise_k);
-
-  // sigma_k stripped (what the point type without it gave): another noise unit.
   auto stripped = std::make_shared<pcl::PointCloud<crest::PointCurvature>>(*curv);
   for (auto& q : *stripped) q.sigma_k_max = q.sigma_k_min = std::numeric_limits<float>::quiet_NaN();
   ex.setInputCurvatures(stripped);
   crest::CrestLines without;
   ex.compute(without);
-  std::printf("  without sigma_k: %d lines (length %.3f), noise_k %.4f\n", without.size(), without.totalLength(),
-              without.report.noise_k);
-  EXPECT_NE(without.report.noise_k, core_lines.report.noise_k);
+  const double before = core_lines.report.length_before;
+  std::printf("noisy cylinder 8k: unfiltered length %.3f; core keeps %d lines (%.3f), PCL path %d (%.3f), "
+              "without sigma_k %d (%.3f); noise_k %.4f / %.4f / %.4f\n",
+              before, core_lines.size(), core_lines.totalLength(), lines.size(), lines.totalLength(), without.size(),
+              without.totalLength(), core_lines.report.noise_k, lines.report.noise_k, without.report.noise_k);
+  ASSERT_GT(before, 20.0);
+  EXPECT_EQ(lines.report.length_before, before);
+  EXPECT_EQ(lines.report.noise_k, core_lines.report.noise_k);
+  expectSameLines(lines, core_lines);
+  EXPECT_LT(lines.totalLength(), 0.02 * before);    // issue 5's bar for Dupin cyclides
+  EXPECT_GT(without.totalLength(), 0.02 * before);  // what the point type without sigma_k gave
 }
 
 }  // namespace

@@ -3,7 +3,9 @@
 // and PCD round trip, errors naming the problem, and the explicit instantiations link.
 #include <crest/analytic_surface.h>
 #include <crest/curvature.h>
+#include <crest/crest_line_extraction.h>
 #include <crest/curvature_estimation.h>
+#include <crest/tensor_curvature_estimation.h>
 
 #include <pcl/io/pcd_io.h>
 #include <pcl/search/kdtree.h>
@@ -130,6 +132,29 @@ TEST(CurvatureEstimation, OtherPointTypesInstantiate) {
   b.setKSearch(20);
   b.compute(out);
   EXPECT_EQ(out.size(), 500u);
+  // A coloured scan with its own normals (the cloud is its own normal cloud); the instantiations
+  // are in the library (extern here: a missing one fails to link).
+  auto cn = sphereCloud<pcl::PointXYZRGBNormal>(500, 1.0f, 4);
+  for (auto& q : *cn) q.normal_x = q.x, q.normal_y = q.y, q.normal_z = q.z;
+  crest::JetCurvatureEstimation<pcl::PointXYZRGBNormal, pcl::PointXYZRGBNormal> c;
+  c.setInputCloud(cn);
+  c.setInputNormals(cn);
+  c.setKSearch(20);
+  auto jet_out = std::make_shared<pcl::PointCloud<crest::PointCurvature>>();
+  c.compute(*jet_out);
+  ASSERT_EQ(jet_out->size(), 500u);
+  EXPECT_NEAR((*jet_out)[0].k_max, 1.0f, 0.01f);
+  crest::TensorCurvatureEstimation<pcl::PointXYZINormal, pcl::Normal> t;
+  t.setInputCloud(sphereCloud<pcl::PointXYZINormal>(500, 1.0f, 4));
+  t.setKSearch(20);
+  t.compute(out);
+  EXPECT_EQ(out.size(), 500u);
+  crest::CrestLineExtraction<pcl::PointXYZRGBNormal> ex;
+  ex.setInputCloud(cn);
+  ex.setInputCurvatures(jet_out);
+  crest::CrestLines lines;
+  ex.compute(lines);
+  EXPECT_EQ(lines.size(), 0);  // a sphere: every point umbilic, no crest
 }
 
 TEST(Curvature, PipelineOnSphere) {

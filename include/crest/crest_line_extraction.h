@@ -101,7 +101,9 @@ class CrestLineExtraction {
 
 #include <crest/impl/crest_line_extraction.hpp>
 
-#define CREST_CRESTLINE_POINT_TYPES(X) X(pcl::PointXYZ) X(pcl::PointNormal) X(pcl::PointXYZRGB) X(crest::PointCurvature)
+#define CREST_CRESTLINE_POINT_TYPES(X)                                                                    \
+  X(pcl::PointXYZ) X(pcl::PointXYZI) X(pcl::PointNormal) X(pcl::PointXYZRGB) X(pcl::PointXYZRGBA)          \
+  X(pcl::PointXYZINormal) X(pcl::PointXYZRGBNormal) X(crest::PointCurvature)
 #define CREST_EXTERN_CrestLineExtraction(T) extern template class crest::CrestLineExtraction<T>;
 CREST_CRESTLINE_POINT_TYPES(CREST_EXTERN_CrestLineExtraction)
 #undef CREST_EXTERN_CrestLineExtraction

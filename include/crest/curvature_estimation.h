@@ -181,7 +181,11 @@ class JetCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointNT,
   X(pcl::PointXYZI, pcl::PointNormal)                    \
   X(pcl::PointXYZRGB, pcl::PointNormal)                  \
   X(pcl::PointXYZRGBA, pcl::PointNormal)                 \
-  X(pcl::PointNormal, pcl::PointNormal)
+  X(pcl::PointNormal, pcl::PointNormal)                 \
+  X(pcl::PointXYZINormal, pcl::Normal)                   \
+  X(pcl::PointXYZINormal, pcl::PointXYZINormal)          \
+  X(pcl::PointXYZRGBNormal, pcl::Normal)                 \
+  X(pcl::PointXYZRGBNormal, pcl::PointXYZRGBNormal)
 
 #ifndef CREST_CURVATURE_ESTIMATION_INSTANTIATE
 #define CREST_EXTERN_CURVATURE_ESTIMATION(P, N)                                   \
