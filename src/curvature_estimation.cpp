@@ -57,7 +57,9 @@ FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& esti
   // caller's search method, is walked in Morton order: on a randomly ordered cloud every stage
   // then reads its neighbours from nearby memory.
   const VisitOrder v =
-      problem.reorder && !problem.users_graph ? relabelling(mortonOrder(input)) : VisitOrder{};
+      problem.reorder && !problem.users_graph
+          ? relabelling(problem.morton_order.empty() ? mortonOrder(input) : problem.morton_order)
+          : VisitOrder{};
   Eigen::Matrix3Xf sorted_points, sorted_normals;
   if (!v.identity) sorted_points = gatherColumns(input, v, threads);
   const Eigen::Matrix3Xf& points = v.identity ? input : sorted_points;

@@ -3,6 +3,7 @@
 //   crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
 //   est.setInputCloud(cloud);
 //   est.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
+//                                       // optional: without it crest's own k-d tree (faster)
 //   est.setKSearch(20);                 // or setRadiusSearch(r): exactly one of the two
 //   pcl::PointCloud<crest::PointCurvature> out;
 //   est.compute(out);                   // index-aligned with the input (or with setIndices)
@@ -10,6 +11,9 @@
 // The shared machinery (inputs, indices, neighbour graph, normals, threads, output packing) is
 // CurvatureEstimationBase; each estimator is a thin subclass that runs its functional core on
 // the packed Matrix3Xf (JetCurvatureEstimation here; the tensor and focal estimators add theirs).
+// A graph built here (own k-d tree or search method) is walked in Morton order like
+// computeCurvature's (setReorder): on a randomly ordered cloud that is the difference between
+// reading neighbours from cache and from memory.
 // Explicit instantiations for the common PCL point types live in the library.
 #pragma once
 
@@ -27,6 +31,7 @@
 
 #include <functional>
 #include <memory>
+#include <vector>
 
 namespace crest {
 
@@ -46,6 +51,7 @@ struct FacadeProblem {
   int wide_k = 0;  ///< jets: if > neighborhood.k (kNN), the first-scale graph from the same search
   NormalParams normal_params;       ///< orientation of the PCA normals (viewpoint)
   bool reorder = true;              ///< run on a Morton-sorted copy unless the graph is the user's
+  std::vector<int> morton_order;    ///< mortonOrder(*points) if the caller has it (empty: computed here)
   int threads = 0;
 };
 /// One estimator core on points, graph and normal guesses in one labelling; `wide` is null or a
@@ -135,7 +141,7 @@ class CurvatureEstimationBase {
   Eigen::Vector3f viewpoint_{0, 0, 0};
 
  private:
-  std::shared_ptr<const NeighborGraph> searchGraph(const Eigen::Matrix3Xf& points);
+  std::shared_ptr<const NeighborGraph> searchGraph(const Eigen::Matrix3Xf& points, const std::vector<int>& visit);
 
  public:
   PCL_MAKE_ALIGNED_OPERATOR_NEW

@@ -60,7 +60,9 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
     prob.points = &points;
     prob.normals = normals_ ? &normals : nullptr;
     prob.users_graph = graph_ != nullptr;
-    prob.graph = graph_ ? graph_ : (search_ ? searchGraph(points) : nullptr);
+    // The PCL queries too walk the cloud in Morton order (the tree's nodes stay in cache).
+    if (reorder_ && !graph_) prob.morton_order = mortonOrder(points);
+    prob.graph = graph_ ? graph_ : (search_ ? searchGraph(points, prob.morton_order) : nullptr);
     prob.neighborhood = k_ > 0 ? NeighborhoodParams::knn(k_) : NeighborhoodParams::radiusSearch(float(radius_));
     prob.wide_k = wide_k;
     prob.normal_params.has_viewpoint = has_viewpoint_;
@@ -115,10 +117,11 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
   output.is_dense = dense;
 }
 
-// The graph from the user's PCL search method, in input order (runFacade relabels it).
+// The graph from the user's PCL search method, in input order (runFacade relabels it); points
+// queried in the order `visit` (empty: 0..n-1), rows the same either way.
 template <typename PointInT, typename PointNT, typename PointOutT>
 std::shared_ptr<const NeighborGraph> CurvatureEstimationBase<PointInT, PointNT, PointOutT>::searchGraph(
-    const Eigen::Matrix3Xf& points) {
+    const Eigen::Matrix3Xf& points, const std::vector<int>& visit) {
   const int n = static_cast<int>(points.cols());
   search_->setInputCloud(input_);
   std::vector<std::vector<std::pair<float, int>>> lists(n);
@@ -127,7 +130,8 @@ std::shared_ptr<const NeighborGraph> CurvatureEstimationBase<PointInT, PointNT, 
     pcl::Indices idx;
     std::vector<float> d2;
 #pragma omp for schedule(dynamic, 256)
-    for (int i = 0; i < n; ++i) {
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = visit.empty() ? pos : visit[pos];
       if (!points.col(i).allFinite()) continue;
       if (k_ > 0)
         search_->nearestKSearch(*input_, i, k_ + 1, idx, d2);
