@@ -178,13 +178,16 @@ namespace {
 // distance; the graph's own list when it is long enough.
 class RingGatherer {
  public:
-  explicit RingGatherer(int n) : stamp_(n, 0) {}
+  explicit RingGatherer(int n) : n_(n) {}
   const std::vector<int>& gather(const Eigen::Matrix3Xf& pts, const NeighborGraph& g, int i, int K, int max_rings = 6) {
     out_.clear();
     if (K <= g.degree(i)) {
       out_.assign(g.begin(i), g.begin(i) + K);
       return out_;
     }
+    // The n-sized stamps on first use only: the first jets read their rows straight from a graph
+    // (no rings), and on a clean cloud few points are refitted.
+    if (stamp_.empty()) stamp_.assign(n_, 0);
     if (++gen_ == 0) {
       std::fill(stamp_.begin(), stamp_.end(), 0);
       gen_ = 1;
@@ -214,6 +217,7 @@ class RingGatherer {
   }
 
  private:
+  int n_;
   std::vector<unsigned> stamp_;
   unsigned gen_ = 0;
   std::vector<int> frontier_, next_, out_;
@@ -454,6 +458,11 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       if (std::isfinite(spacing[*j])) sps[ms++] = spacing[*j];
     }
     if (m == 0 || ms == 0) return;
+    // The median (rank m / 2) is above the threshold iff at least m - m / 2 values are: on a
+    // clean cloud almost no point gets that far, so most skip the selection.
+    int above = 0;
+    for (int t = 0; t < m; ++t) above += vals[t] > point_threshold;
+    if (above < m - m / 2) return;
     std::nth_element(vals, vals + m / 2, vals + m);
     const double noise = vals[m / 2];
     if (noise <= point_threshold) return;
