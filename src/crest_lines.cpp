@@ -79,6 +79,7 @@ void CrestLineParams::validate() const {
       "in [0, 10]");
   req(significance_length_floor > 0.0f && significance_length_floor <= 1.0f, "significance_length_floor", "in (0, 1]");
   req(significance_scales >= 1 && significance_scales <= 3, "significance_scales", "in [1, 3]");
+  req(significance_wide_rise >= 0.0f && significance_wide_rise <= 1.0f, "significance_wide_rise", "in [0, 1]");
   req(region_radius >= 0.0f && region_center.allFinite(), "region_radius", ">= 0 with a finite center");
   req(region_top_fraction > 0.0f && region_top_fraction <= 1.0f, "region_top_fraction", "in (0, 1]");
 }
@@ -480,6 +481,8 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
                     {"significance_predicted_noise", params.significance_predicted_noise},
                     {"significance_length_floor", params.significance_length_floor},
                     {"significance_scales", params.significance_scales},
+                    {"significance_wide_ends", params.significance_wide_ends ? 1.0 : 0.0},
+                    {"significance_wide_rise", params.significance_wide_rise},
                     {"region_radius", params.region_radius},
                     {"region_top_fraction", params.region_top_fraction}};
   report(1.0);

@@ -14,6 +14,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include <omp.h>
@@ -100,6 +102,20 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
 
 namespace {
 
+// A hash of the position bits: a subsample that depends neither on the point order nor on the
+// thread count.
+unsigned subsampleKey(const Eigen::Vector3f& x) {
+  auto mix = [](std::uint64_t v) {  // splitmix64 finaliser
+    v += 0x9e3779b97f4a7c15ull;
+    v = (v ^ (v >> 30)) * 0xbf58476d1ce4e5b9ull;
+    v = (v ^ (v >> 27)) * 0x94d049bb133111ebull;
+    return v ^ (v >> 31);
+  };
+  std::uint32_t b[3];
+  std::memcpy(b, x.data(), sizeof b);
+  return static_cast<unsigned>(mix(b[0] ^ mix(b[1] ^ mix(b[2]))) >> 32);
+}
+
 float medianOf(std::vector<float>& v) {
   if (v.empty()) return std::numeric_limits<float>::quiet_NaN();
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -121,17 +137,25 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
     if (std::isfinite(cp.spacing[i]) && cp.spacing[i] > 0.0f) sp.push_back(cp.spacing[i]);
   const float h_med = medianOf(sp);
   if (!(h_med > 0.0f)) return z;
-  const float top = float(1 << (scales - 1));  // the largest window, in units of the first
   const bool by_curvature = params.significance_curvature_radii > 0.0f &&
                             params.significance_max_radius > params.significance_radius;
   const float r_med = params.significance_radius * h_med;
-  // Cells of half the largest median window: a query of up to twice that window (the clamp
-  // below) stays within the hash's 4-cell reach. The grown windows use a coarser hash.
-  detail::SpatialHash hash(0.5f * top * r_med), wide(0.5f * top * params.significance_max_radius * h_med);
+  // One hash per scale, cells of half its median window: a query of up to twice that window
+  // (the clamp below) stays within the hash's 4-cell reach; the grown windows use coarser ones.
+  // Scale sc (windows 2^sc x the first) holds a subsample of 1 in 4^sc points, so every window
+  // holds about as many points as the first (a 32-spacing window ~200: its medians stay well
+  // sampled) and a scale costs about what the first does.
+  std::vector<detail::SpatialHash> grid;
+  for (int sc = 0; sc < scales; ++sc) grid.emplace_back(0.5f * float(1 << sc) * r_med);
+  detail::SpatialHash wide(0.5f * params.significance_max_radius * h_med);
   for (int j = 0; j < n; ++j)
     if (field.valid(j) && std::isfinite(field.k_max[j]) && std::isfinite(field.k_min[j])) {
-      hash.insert(points.col(j), j);
       if (by_curvature) wide.insert(points.col(j), j);
+      const unsigned key = subsampleKey(points.col(j));
+      for (int sc = 0; sc < scales; ++sc) {
+        if (key % (1u << (2 * sc)) != 0u) break;  // strides 1, 4, 16 nest
+        grid[sc].insert(points.col(j), j);
+      }
     }
   const int threads = detail::resolveThreads(params.threads);
   const bool has_sk = field.sigma_k_max.size() == n && field.sigma_k_min.size() == n;
@@ -166,7 +190,7 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
         double k_on = 0.0, drop = 0.0, m_side[2] = {0.0, 0.0}, k_ends = 0.0;
         bool used[2] = {false, false}, centred = true;
       };
-      auto evaluate = [&](float R, bool centring) {
+      auto evaluate = [&](float R, bool centring, bool ends) {
         Window w;
         const float R2 = R * R;
         int n_on = 0;
@@ -214,7 +238,7 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
             w.m_side[side] = medianOf(level[side]);
             w.drop = std::min(w.drop, w.k_on - w.m_side[side]);
           }
-        if (centring) {
+        if (centring || ends) {
           // Ends of the line band (|l| >= R / 2, each way): a crest continues along the line,
           // a dome (a bump's cap) falls off along it too.
           for (int e = 0; e < 2; ++e) level[e].clear();
@@ -267,18 +291,21 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
         // Exact fields: sigma 0, a genuine crest is infinitely significant (capped: finite sums).
         w.z = w.sigma > 0.0f ? static_cast<float>(std::clamp(w.drop / w.sigma, -1e6, 1e6)) : (w.drop > 0.0 ? 1e6f : 0.0f);
         if (!w.centred) w.z = std::min(w.z, 0.0f);
+        // A crest continues along the line: where the band's ends fall below the higher flank,
+        // the window sees a dome (the radial pseudo-ridges around a bump's near-umbilic cap, whose
+        // across-window rise is only the curvature of the level circles of k), not a crest.
+        // At the wider scales the rise must also be a visible fraction of k (not the rounding-level
+        // drops that tiny noise units make significant).
+        if (ends && ((params.significance_wide_ends &&
+                      w.k_ends < std::max(w.used[0] ? w.m_side[0] : -1e30, w.used[1] ? w.m_side[1] : -1e30)) ||
+                     w.drop < params.significance_wide_rise * std::abs(w.k_on)))
+          w.z = std::min(w.z, 0.0f);
         return w;
       };
-      gather(top * r1, hash);
-      Window first;
-      for (int sc = 0; sc < scales; ++sc) {
-        const Window w = evaluate(r1 * float(1 << sc), false);
-        if (sc == 0) {
-          first = w;
-          sigma1[i] = w.sigma;
-        }
-        z(sc, i) = w.z;
-      }
+      gather(r1, grid[0]);
+      const Window first = evaluate(r1, false, false);
+      sigma1[i] = first.sigma;
+      z(0, i) = first.z;
       if (fit_radius && has_sk) {
         // The fits' radius, from their own numbers: a quadratic fit of K samples (uniform disk of
         // radius rho = sqrt(K / (pi density)), density = 1 / (4 h^2) for mean nearest-neighbour
@@ -303,18 +330,34 @@ Eigen::MatrixXf crestSignificance(const Eigen::Matrix3Xf& points, const Curvatur
         const float r_cap = params.significance_max_radius * h;
         const float r_want = k_line > 0.0 ? static_cast<float>(std::min<double>(params.significance_curvature_radii / k_line, r_cap)) : r_cap;
         if (step < params.significance_plateau * k_line && r_want > 1.25f * r1) {
-          gather(top * r_want, wide);
-          for (int sc = 0; sc < scales; ++sc) {
-            const Window w = evaluate(r_want * float(1 << sc), true);
-            const double top_flank = std::max(w.used[0] ? w.m_side[0] : -1e30, w.used[1] ? w.m_side[1] : -1e30);
-            if (std::isfinite(w.z) && w.drop >= params.significance_rise * std::abs(w.k_on) &&
-                w.k_ends - top_flank >= params.significance_rise * std::abs(w.k_on))
-              // Beside the middle of a confirmed rounded crest: -inf marks the point for removal
-              // from kept lines (unless the small window found it significant by itself).
-              z(sc, i) = !w.centred && !(z(sc, i) >= params.significance_min) ? -std::numeric_limits<float>::infinity()
-                                                                             : std::max(z(sc, i), w.z);
+          gather(r_want, wide);
+          const Window w = evaluate(r_want, true, false);
+          const double top_flank = std::max(w.used[0] ? w.m_side[0] : -1e30, w.used[1] ? w.m_side[1] : -1e30);
+          if (std::isfinite(w.z) && w.drop >= params.significance_rise * std::abs(w.k_on) &&
+              w.k_ends - top_flank >= params.significance_rise * std::abs(w.k_on)) {
+            // Beside the middle of a confirmed rounded crest: -inf marks the point for removal
+            // from kept lines (unless the small window found it significant by itself).
+            z(0, i) = !w.centred && !(z(0, i) >= params.significance_min) ? -std::numeric_limits<float>::infinity()
+                                                                         : std::max(z(0, i), w.z);
           }
         }
+      }
+      // The wider windows add sensitivity, not resolution: they are consulted only where a crest
+      // rising by significance_wide_rise x |k| could hide in the noise at R (significance_min x
+      // the first window's noise unit exceeds that rise: noisy clouds). Elsewhere a crest that fails
+      // at R barely rises at all, and the wider scales repeat the first's z (on a clean fillet
+      // plateau they would pass the lines near its borders: 50k rounded box r 0.2 precision
+      // 0.90 -> 0.74). A point marked beside a rounded crest's middle (-inf) keeps the mark
+      // unless a wider window finds it significant by itself.
+      const bool widen = params.significance_min * first.sigma > params.significance_wide_rise * std::abs(first.k_on);
+      for (int sc = 1; sc < scales; ++sc) {
+        if (!widen) {
+          z(sc, i) = z(0, i);
+          continue;
+        }
+        gather(r1 * float(1 << sc), grid[sc]);
+        z(sc, i) = evaluate(r1 * float(1 << sc), false, true).z;
+        if (z(0, i) == -std::numeric_limits<float>::infinity() && !(z(sc, i) >= params.significance_min)) z(sc, i) = z(0, i);
       }
     }
   }

@@ -188,12 +188,14 @@ TEST(CrestAccuracy, MongeBumpsClean) {
 TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
   // The significance test lifts precision (0.27 -> 0.68) but the bumps' valleys are broad and
-  // weak against this noise (z ~ 1-2 at 16 x spacing), so most of them fail it. With the default
-  // noisy_scale Auto (curvature-adapted jets on this cloud): P 0.725 R 0.273; with the Noise
-  // scale P 0.670 R 0.051 (the noise unit is at least the jets' predicted sigma_k). Asserted at
-  // the measured values - ~10 %.
+  // weak against this noise (z ~ 1-2 at 16 x spacing, 3-6 at 32): with the first window alone
+  // P 0.725 R 0.273, with the second scale (significance_scales 2) P 0.723 R 0.586. Where the
+  // rest goes (lab probe, typed per ridge / valley): crest points already miss 13 % of the
+  // reference (e is noise: rms error 2.1 against 0.12 for k; with the exact e the crest points
+  // reach every reference point) and linking loses 7 % more (R 0.80 before any filtering).
+  // Asserted at the measured values - ~10 %.
   expectAtLeast(m.pr.precision, 0.75, 0.65, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.245, "monge noise recall");
+  expectAtLeast(m.pr.recall, 0.75, 0.53, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is

@@ -90,7 +90,7 @@ TEST(CrestSignificance, SharpRidgeStandsOutByItsHeightOverTheNoise) {
   const crest::CrestPoints cp = ridgeLine(0.0f);
   double noise = 0.0;
   const Eigen::MatrixXf z = crest::crestSignificance(p.pts, p.field, cp, {}, &noise);
-  ASSERT_EQ(z.rows(), 1);
+  ASSERT_EQ(z.rows(), 2);  // default significance_scales: R and 2R
   ASSERT_EQ(z.cols(), cp.size());
   EXPECT_NEAR(noise, kSigma, 0.05 * kSigma);
   const double expect = (std::exp(-1.0) - 0.65 * kSigma) / kSigma;  // 36.1
@@ -145,6 +145,51 @@ TEST(CrestSignificance, ScalesBoundariesAndThreads) {
   const Eigen::MatrixXf a = crest::crestSignificance(p.pts, p.field, ridgeLine(0.0f), t1);
   const Eigen::MatrixXf b = crest::crestSignificance(p.pts, p.field, ridgeLine(0.0f), t2);
   EXPECT_TRUE((a.array() == b.array()).all());
+}
+
+// The second scale (2R = 32 h, on a 1-in-4 subsample): a broad weak ridge (amp 0.035, w = 12 h)
+// rises by ~0.54 amp between the band and the flanks of R (z ~ 1.9 < 2.5) and by ~0.86 amp at 2R
+// (z ~ 3). A radial line through a dome (k = amp exp(-r^2 / w^2), w = 30 h) also rises above its
+// flanks (the level circles of k bend away from it), but along the line k falls off too: where
+// the band's outer end lies below the flanks the wide z is <= 0 (significance_wide_ends). Where
+// the noise unit is small against |k| (significance_min sigma <= significance_wide_rise |k|)
+// the wide window is not consulted: its row repeats the first.
+TEST(CrestSignificance, SecondScaleSeesBroadCrestsNotDomes) {
+  const Plane broad = ridgePlane(0.035f, 12 * kH);
+  const Eigen::MatrixXf zb = crest::crestSignificance(broad.pts, broad.field, ridgeLine(0.0f));
+  ASSERT_EQ(zb.rows(), 2);
+  const float bar = crest::CrestLineParams{}.significance_min;
+  std::printf("broad weak ridge: z median %.2f at R, %.2f at 2R (bar %.1f)\n", median(zb.row(0).transpose()),
+              median(zb.row(1).transpose()), bar);
+  EXPECT_LT(median(zb.row(0).transpose()), bar);
+  EXPECT_GT(median(zb.row(1).transpose()), bar);
+
+  Plane dome = ridgePlane(0.0f, kH);
+  const float w = 30 * kH, amp = 0.1f;
+  for (int i = 0; i < dome.pts.cols(); ++i)
+    dome.field.k_max[i] += amp * std::exp(-dome.pts.col(i).squaredNorm() / (w * w));
+  const crest::CrestPoints radial = ridgeLine(0.0f);  // x = 0, |y| <= 0.5: through the summit
+  crest::CrestLineParams no_ends;
+  no_ends.significance_wide_ends = false;
+  const Eigen::MatrixXf zd = crest::crestSignificance(dome.pts, dome.field, radial);
+  const Eigen::MatrixXf zn = crest::crestSignificance(dome.pts, dome.field, radial, no_ends);
+  int outer = 0, rising = 0, passed = 0;
+  for (int i = 0; i < radial.size(); ++i) {
+    const float r = std::abs(radial.position(1, i));
+    if (r < 0.2f || r > 0.4f) continue;  // flanks of the summit, the 2R window inside the grid
+    ++outer;
+    rising += zn(1, i) > 0.0f;
+    passed += zd(1, i) > 0.0f;
+  }
+  std::printf("dome, radial line at 0.2 <= |y| <= 0.4: %d points, 2R z > 0 without the ends test %d, with it %d\n", outer,
+              rising, passed);
+  ASSERT_GT(outer, 10);
+  EXPECT_GT(rising, outer / 2);
+  EXPECT_EQ(passed, 0);
+
+  const Plane strong = ridgePlane(10.0f, 2 * kH);  // sigma 0.01 against k ~ 3.7: not consulted
+  const Eigen::MatrixXf zs = crest::crestSignificance(strong.pts, strong.field, ridgeLine(0.0f));
+  EXPECT_TRUE((zs.row(0).array() == zs.row(1).array()).all());
 }
 
 // A rounded crest wider than the smallest window: the k profile of a fillet of radius r = 30 h

@@ -137,9 +137,19 @@ struct CrestLineParams {
                                      ///< L / rho independent estimates) needs mean z >= significance_min /
                                      ///< sqrt(max(1, L / rho)), but at least this x significance_min (1 = no
                                      ///< length allowance)
-  int significance_scales = 1;       ///< windows R, 2R, .. (1-3), the line takes its best scale. 1: a
-                                     ///< second scale (32 x spacing) lets broad weak crests through but
-                                     ///< also broad false ones (20k clean Monge precision 0.95 -> 0.89)
+  int significance_scales = 2;       ///< windows R, 2R, 4R (1-3), the line takes its best scale. The
+                                     ///< wider windows hold a subsample (1 in 4 points at 2R), so each
+                                     ///< costs about what R does. 2: the broad valleys of the 20k noisy
+                                     ///< Monge bumps (z ~ 1-2 at R, 3-6 at 2R) pass
+  bool significance_wide_ends = true; ///< at the wider scales a line must also stand above the higher
+                                     ///< flank at both ends of its band along the line (|l| >= R / 2),
+                                     ///< else z <= 0 there: a dome is not a crest (without it the second
+                                     ///< scale passes the radial pseudo-ridges of the bumps' caps: 20k
+                                     ///< clean Monge precision 0.95 -> 0.89)
+  float significance_wide_rise = 0.05f; ///< the wider scales count only a rise of at least this x |k|
+                                     ///< above both flanks, and are consulted only where such a rise could
+                                     ///< hide in the noise at R (significance_min x the first window's
+                                     ///< noise unit exceeds it); elsewhere they repeat the first z
   // ---- regional re-extraction (off unless region_radius > 0)
   Eigen::Vector3f region_center{0.0f, 0.0f, 0.0f};
   float region_radius = 0.0f;        ///< sphere radius in input units; 0 = no region
@@ -281,8 +291,13 @@ Eigen::VectorXf crestSaliency(const Eigen::Matrix3Xf& points, const NeighborGrap
 /// significance_rise x |k_on| above both wide flanks and above them at both ends along the line
 /// (a dome falls off along the line too); a point whose centroid of raised k lies more than
 /// significance_centring x R beside it (and whose small window z is below the bar) gets -inf,
-/// which drops it from the kept lines. Columns: scales 1..n at radius R, 2R, ..; a side with
-/// fewer than 3 points is skipped (boundaries), none: NaN.
+/// which drops it from the kept lines. Rows: scales 1..n at radius R, 2R, 4R (the wider windows
+/// on a subsample of 1 in 4^(scale - 1) points, chosen by position). The wider windows are
+/// consulted only where a rise of significance_wide_rise x |k_on| could hide in the noise at R
+/// (elsewhere their rows repeat the first); there the band's ends along the line must stand above
+/// the higher flank (significance_wide_ends: a dome is not a crest) and the rise must reach
+/// significance_wide_rise x |k_on|, else z <= 0. A side with fewer than 3 points is skipped
+/// (boundaries), none: NaN.
 /// Returns n x C; `noise_k` (optional) receives the median sigma at the first scale;
 /// `fit_radius` (optional, size C) the radius of the estimator's fits around each crest point,
 /// inferred from sigma_k and the fit residual (NaN without sigma_k).
