@@ -173,6 +173,22 @@ TEST(CrestLineExtraction, IndicesExtractOnTheSubset) {
   expectInvalid([&] { crest::CrestLines l; ex.compute(l); }, "index 6000 out of range");
 }
 
+// Empty input (an empty cloud, or an empty subset): no lines, no throw.
+TEST(CrestLineExtraction, EmptyInputGivesNoLines) {
+  crest::CrestLineExtraction<crest::PointCurvature> ex;
+  ex.setInputCloud(std::make_shared<pcl::PointCloud<crest::PointCurvature>>());
+  crest::CrestLines a;
+  ex.compute(a);
+  EXPECT_EQ(a.size(), 0);
+  EXPECT_EQ(a.vertices.cols(), 0);
+  const ExactEllipsoid e = exactEllipsoid();
+  ex.setInputCloud(e.curv);
+  ex.setIndices(pcl::IndicesPtr(new pcl::Indices));
+  crest::CrestLines b;
+  ex.compute(b);
+  EXPECT_EQ(b.size(), 0);
+}
+
 // NaN points (a depth image's holes, PCL's convention) are skipped, not propagated.
 TEST(CrestLineExtraction, NanPointsAreSkipped) {
   ExactEllipsoid e = exactEllipsoid();

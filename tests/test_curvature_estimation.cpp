@@ -83,6 +83,7 @@ TEST(CurvatureEstimation, IndicesNanAndInputNormals) {
     q.normal_z = q.z;
   }
   (*cloud)[7].x = std::numeric_limits<float>::quiet_NaN();
+  (*cloud)[9].z = std::numeric_limits<float>::infinity();
   crest::JetCurvatureEstimation<pcl::PointNormal, pcl::PointNormal> est;
   est.setInputCloud(cloud);
   est.setInputNormals(cloud);
@@ -95,6 +96,8 @@ TEST(CurvatureEstimation, IndicesNanAndInputNormals) {
   EXPECT_TRUE(std::isnan(out[7].e_max));
   EXPECT_TRUE(std::isnan(out[7].sigma_k_max));
   EXPECT_TRUE(std::isnan(out[7].normal_x));
+  EXPECT_EQ(out[9].quality, unsigned(crest::EstimateQuality::NonFinitePoint));
+  EXPECT_TRUE(std::isnan(out[9].k_min) && std::isinf(out[9].z));  // position kept as given
   EXPECT_GT(out[8].sigma_k_max, 0.0f);  // the jets' predicted std of k
   EXPECT_LT(out[8].sigma_k_max, 0.01f);
   EXPECT_NEAR(out[8].k_max, 1.0f, 0.01f);

@@ -90,7 +90,9 @@ class CurvatureEstimationBase {
   /// point), the PCA normal is used, signed like the given normals of its neighbours.
   void setInputNormals(const PointCloudNConstPtr& normals) { normals_ = normals; }
   /// Output only these points: one output point per index, in this order (duplicates allowed).
-  /// The neighbourhoods still come from the whole cloud.
+  /// The neighbourhoods still come from the whole cloud, and (for now) every point is estimated:
+  /// normal orientation and the jets' scale read their neighbours' results, so a small subset
+  /// costs as much as the whole cloud.
   void setIndices(const pcl::IndicesConstPtr& indices) { indices_ = indices; }
   /// Used to build the neighbour graph (k or radius queries for every input point). Without
   /// one, crest's own FLANN k-d tree is used (faster, same neighbourhoods).
