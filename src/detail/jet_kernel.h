@@ -504,12 +504,15 @@ inline JetCore fitJetCoreAtDegree(JetWorkspace& ws, int n, const Eigen::Vector3d
   ws.w.resize(std::max<Eigen::Index>(ws.w.size(), n));
   ws.w.head(n) = ws.mask.head(n);
   int admissible = 0;
-  double h = 0.0;
+  double h2 = 0.0;
   for (int i = 0; i < n; ++i)
     if (ws.w[i] > 0.0) {
       ++admissible;
-      h = std::max(h, ws.d.col(i).norm());
+      h2 = std::max(h2, ws.d.col(i).squaredNorm());
     }
+  // One square root: sqrt is correctly rounded, hence monotonic, so this is the largest norm()
+  // to the bit.
+  const double h = std::sqrt(h2);
   int degree = degree_override > 0 ? degree_override : prm.degree;
   // Degree 4 needs a clear surplus of samples over its 15 unknowns, or the quartic fits noise.
   if (degree == 4 && admissible < 24) degree = 3;
