@@ -11,6 +11,7 @@
 #include <pcl/search/kdtree.h>
 
 #include "support/test_clouds.h"
+#include "test_cli_util.h"
 #include "support/expect_invalid.h"
 
 #include <gtest/gtest.h>
@@ -253,6 +254,41 @@ TEST(PointCurvature, LayoutFieldsAndPcdRoundTrip) {
   EXPECT_EQ(old[4].k_max, out[4].k_max);
   EXPECT_EQ(old[4].quality, 0u);
 }
+
+#ifdef CREST_CLI_PATH
+// A `crest curvature ... -o out.pcd` file loads into pcl::PointCloud<PointCurvature> with every
+// field, quality included (one byte in both: PCL matches fields by name and type), and holds what
+// the class computes on the same cloud, bit for bit.
+TEST(PointCurvature, LoadsTheFilesOfCrestCurvature) {
+  crest::SampleParams sp;
+  sp.count = 3000;
+  sp.seed = 2;
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+  auto cloud = toPcl(s.points);
+  (*cloud)[5].x = std::numeric_limits<float>::quiet_NaN();
+  cloud->is_dense = false;
+  const std::string in = crest_test::tmpPath("pcd_interop_in.pcd"), out = crest_test::tmpPath("pcd_interop_out.pcd");
+  ASSERT_EQ(pcl::io::savePCDFileBinary(in, *cloud), 0);
+  const crest_test::CliRun r = crest_test::runCrest("curvature '" + in + "' -o '" + out + "' --quiet");
+  ASSERT_EQ(r.code, 0) << r.err;
+  pcl::PointCloud<crest::PointCurvature> file;
+  ASSERT_EQ(pcl::io::loadPCDFile(out, file), 0);
+  crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+  est.setInputCloud(cloud);
+  est.setKSearch(20);
+  pcl::PointCloud<crest::PointCurvature> mine;
+  est.compute(mine);
+  ASSERT_EQ(file.size(), mine.size());
+  EXPECT_EQ(file[5].quality, unsigned(crest::EstimateQuality::NonFinitePoint));
+  int valid = 0;
+  for (std::size_t i = 0; i < file.size(); ++i) valid += file[i].quality == 0;
+  EXPECT_GE(valid, 2990);
+  // The reader makes a non-finite point NaN in all three coordinates, the class keeps them as
+  // given; every other byte compares (NaN fields included).
+  file[5].x = mine[5].x, file[5].y = mine[5].y, file[5].z = mine[5].z;
+  EXPECT_EQ(differingPoints(file, mine), 0);
+}
+#endif
 
 // Input normals with holes (NaN or zero where PCL's NormalEstimation failed): those points get
 // the PCA normal signed like the given normals around them, so k keeps the given orientation

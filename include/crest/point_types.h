@@ -19,12 +19,13 @@ namespace crest {
 /// standard deviations of k_max, k_min (CurvatureField::sigma_k_*: jets fill them, the tensor
 /// and focal estimators leave NaN; the crest significance test reads them on noisy clouds).
 ///
-/// Layout: 16-byte aligned, 96 bytes: x y z + pad, normal + pad, 14 four-byte fields, then 8
-/// bytes of padding (named and zeroed, so copies and byte comparisons see no garbage; not a PCD
-/// field). The sigma_k fields come last so the offsets of the older fields did not move (the
-/// struct grew from 80 bytes). A default-constructed point is "not estimated" (NaN fields,
-/// quality FitFailed), so a PCD file written before the sigma_k fields existed loads with NaN
-/// sigma_k (consumers fall back), never with a silent zero.
+/// Layout: 16-byte aligned, 96 bytes: x y z + pad, normal + pad, 11 floats, quality (one byte,
+/// as `crest curvature` writes it: PCD type U size 1, PLY uchar, so its files load into this type
+/// with the quality kept; PCL matches fields by name and type), the sigma_k floats, padding (all
+/// padding named and zeroed, so copies and byte comparisons see no garbage; not PCD fields). The
+/// offsets of the older fields did not move (the struct grew from 80 bytes). A default-constructed
+/// point is "not estimated" (NaN fields, quality FitFailed), so a file without the sigma_k fields
+/// loads with NaN sigma_k (consumers fall back), never with a silent zero.
 struct EIGEN_ALIGN16 PointCurvature {
   PCL_ADD_POINT4D;
   PCL_ADD_NORMAL4D;
@@ -35,7 +36,8 @@ struct EIGEN_ALIGN16 PointCurvature {
   float e_max;
   float e_min;
   float residual;
-  std::uint32_t quality;
+  std::uint8_t quality;  ///< EstimateQuality
+  std::uint8_t padding_quality_[3];
   float sigma_k_max;
   float sigma_k_min;
   float padding_[2];
@@ -48,7 +50,8 @@ struct EIGEN_ALIGN16 PointCurvature {
     data_n[3] = 0.0f;
     k_max = k_min = e_max = e_min = residual = sigma_k_max = sigma_k_min = nan;
     tmax_x = tmax_y = tmax_z = tmin_x = tmin_y = tmin_z = nan;
-    quality = static_cast<std::uint32_t>(EstimateQuality::FitFailed);  // not estimated
+    quality = static_cast<std::uint8_t>(EstimateQuality::FitFailed);  // not estimated
+    padding_quality_[0] = padding_quality_[1] = padding_quality_[2] = 0;
     padding_[0] = padding_[1] = 0.0f;
   }
   PCL_MAKE_ALIGNED_OPERATOR_NEW
@@ -66,5 +69,5 @@ POINT_CLOUD_REGISTER_POINT_STRUCT(crest::PointCurvature,
     (float, tmax_x, tmax_x)(float, tmax_y, tmax_y)(float, tmax_z, tmax_z)
     (float, tmin_x, tmin_x)(float, tmin_y, tmin_y)(float, tmin_z, tmin_z)
     (float, e_max, e_max)(float, e_min, e_min)
-    (float, residual, residual)(std::uint32_t, quality, quality)
+    (float, residual, residual)(std::uint8_t, quality, quality)
     (float, sigma_k_max, sigma_k_max)(float, sigma_k_min, sigma_k_min))
