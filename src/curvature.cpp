@@ -79,6 +79,7 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
     case CurvatureMethod::Tensor: params.tensor.validate(); break;
     case CurvatureMethod::Focal: params.focal.validate(); break;
   }
+  params.extremality.validate();
   if (in.triangles)
     for (const auto& t : *in.triangles)
       for (int v : t)
@@ -204,6 +205,9 @@ CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& param
       res.field = estimateFocalCurvature(pts, res.graph, res.normals.normals, params.focal, params.threads, params.progress);
       break;
   }
+  // The one extremality hook: e re-estimated from the gradient of k (crest/extremality.h).
+  applyExtremalityPostPass(pts, res.graph, res.field, params.extremality_mode, params.method == CurvatureMethod::Jet,
+                           params.extremality, params.threads);
   res.stage_seconds.emplace_back("curvature", secondsSince(t0));
   return res;
 }

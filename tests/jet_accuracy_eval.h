@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <string>
 
@@ -86,6 +87,18 @@ inline JetMetrics evaluateField(const crest::SurfaceSamples& s, const crest::Cur
   m.t_angle = nang ? ang / nang : 0.0;
   m.outward = closed ? double(pos) / n : double(std::max(pos, neg)) / n;
   return m;
+}
+
+/// `count` seeded samples of a named analytic surface (noise along the normal in units of the
+/// spacing, a fraction of outliers), as the accuracy tests draw them.
+inline crest::SurfaceSamples seededSamples(const std::string& surface, double noise, double outliers,
+                                           int count = 5000, std::uint64_t seed = 7) {
+  crest::SampleParams sp;
+  sp.count = count;
+  sp.seed = seed;
+  sp.noise = noise;
+  sp.outlier_fraction = outliers;
+  return crest::sampleSurface(*crest::makeSurface(surface), sp);
 }
 
 inline void printMetricsHeader() {

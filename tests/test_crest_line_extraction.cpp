@@ -219,7 +219,8 @@ TEST(CrestLineExtraction, NanPointsAreSkipped) {
 // fields to the bit, sigma_k included, hence the same lines. A noisy cylinder (a Dupin cyclide:
 // no line is salient, issue 5 wants < 2 % of the unfiltered length kept) keeps nothing; without
 // sigma_k in the point type (the class path before) the significance test fell back to the
-// local spread of k and kept a spurious line (measured: 1 line, 0.872 of 33.5 = 2.6 %).
+// local spread of k and kept a spurious line (measured: 1 line, 0.872 of 33.5 = 2.6 %; with e
+// from the gradient of k, crest/extremality.h: 2 lines, 1.41 of 17.6 = 8 %).
 TEST(CrestLineExtraction, PclPathMatchesTheCoreOnANoisyCloud) {
   crest::SampleParams sp;
   sp.count = 8000;
@@ -271,7 +272,7 @@ TEST(CrestLineExtraction, PclPathMatchesTheCoreOnANoisyCloud) {
               "without sigma_k %d (%.3f); noise_k %.4f / %.4f / %.4f\n",
               before, core_lines.size(), core_lines.totalLength(), lines.size(), lines.totalLength(), without.size(),
               without.totalLength(), core_lines.report.noise_k, lines.report.noise_k, without.report.noise_k);
-  ASSERT_GT(before, 20.0);
+  ASSERT_GT(before, 15.0);  // 17.6 (33.5 with the jets' own e)
   EXPECT_EQ(lines.report.length_before, before);
   EXPECT_EQ(lines.report.noise_k, core_lines.report.noise_k);
   expectSameLines(lines, core_lines);

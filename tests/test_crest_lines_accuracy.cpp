@@ -156,8 +156,9 @@ TEST(CrestAccuracy, EllipsoidClean) {
 
 TEST(CrestAccuracy, EllipsoidNoise) {
   const Measured m = ellipsoidEstimated(0.2);
-  // Bar 0.75. Measured 0.993 / 0.993 with the default noisy_scale Auto (0.876 / 0.888 with the
-  // Noise scale): asserted at 0.9 so a regression of the noisy jets fails here.
+  // Bar 0.75. Measured 0.973 / 0.970 with the defaults (e from the gradient of k,
+  // crest/extremality.h; 0.993 / 0.993 with the jets' own e, 0.876 / 0.888 with the Noise
+  // scale): asserted at 0.9 so a regression of the noisy jets fails here.
   EXPECT_GE(m.pr.precision, 0.9) << "ellipsoid noise precision";
   EXPECT_GE(m.pr.recall, 0.9) << "ellipsoid noise recall";
 }
@@ -189,13 +190,14 @@ TEST(CrestAccuracy, MongeBumpsNoise) {
   const Measured m = mongeEstimated(0.2);
   // The significance test lifts precision (0.27 -> 0.68) but the bumps' valleys are broad and
   // weak against this noise (z ~ 1-2 at 16 x spacing, 3-6 at 32): with the first window alone
-  // P 0.725 R 0.273, with the second scale (significance_scales 2) P 0.723 R 0.586. Where the
-  // rest goes (lab probe, typed per ridge / valley): crest points already miss 13 % of the
-  // reference (e is noise: rms error 2.1 against 0.12 for k; with the exact e the crest points
-  // reach every reference point) and linking loses 7 % more (R 0.80 before any filtering).
-  // Asserted at the measured values - ~10 %.
-  expectAtLeast(m.pr.precision, 0.75, 0.65, "monge noise precision");
-  expectAtLeast(m.pr.recall, 0.75, 0.53, "monge noise recall");
+  // P 0.725 R 0.273, with the second scale (significance_scales 2) P 0.723 R 0.586 (the jets'
+  // own e). Where the rest went (lab probe, typed per ridge / valley): crest points missed 13 %
+  // of the reference (e was noise: rms error 2.1 against 0.12 for k; with the exact e the crest
+  // points reach every reference point) and linking 7 % more. With e from the gradient of k
+  // (extremality_mode Auto, crest/extremality.h; |e_max| rel L2 1.81 -> 0.68 on this cloud):
+  // P 0.884 R 0.788 (first window alone P 0.908 R 0.613). Both bars asserted.
+  expectAtLeast(m.pr.precision, 0.75, 0.75, "monge noise precision");
+  expectAtLeast(m.pr.recall, 0.75, 0.75, "monge noise recall");
 }
 
 // Dupin cyclides (sphere, cylinder, torus): every point is a crest point of a kind, no line is

@@ -17,7 +17,8 @@
 //   robust vs plain least squares on k: 2x asked, 1.02-1.29x reached -- NOT met.
 // Opt-in JetParams::curvature_scale (per-point K ~ kappa^-0.4, quadratic + osculating-circle
 // correction, e from a cubic on 4x as many samples), same noisy cases: ellipsoid k 0.068 / 0.099,
-//   |e| 0.58 / 0.71; Monge k 0.130 / 0.184, |e| 0.78 / 0.29 (|e_min| meets its bar); sphere k
+//   |e| 0.58 / 0.71 (0.27 / 0.35 with e from the gradient of k, the default extremality_mode
+//   Auto); Monge k 0.130 / 0.184, |e| 0.78 / 0.29 (0.61 / 0.47); sphere k
 //   0.071 / 0.072 (default 0.095 / 0.065); torus 0.067 / 0.105 (default 0.24 / 0.093). Still NOT
 //   the k <= 0.05 / |e| <= 0.4 bars: even an oracle picking, per point, the best of K = 52..400
 //   quadratic fits with the exact answer reaches only k 0.058 / 0.118 (ellipsoid) and
@@ -127,13 +128,16 @@ TEST_F(JetAccuracy, CleanSphereCylinderTorus) {
 
 TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   // Measured with the defaults (noisy_scale Auto takes the curvature-adapted scale on these
-  // clouds; bars of the issue: k 0.05, |e| 0.4, reached only by the Monge |e_min|).
+  // clouds, and extremality_mode Auto re-estimates e from the gradient of k, crest/extremality.h;
+  // bars of the issue: k 0.05, |e| 0.4, reached by the ellipsoid |e| 0.27 / 0.35; the Monge |e|
+  // 0.61 / 0.47 were 0.78 / 0.29 with the jets' own e).
   // Issue bar for ls_ratio: 2x. Measured on k: 1.01x (ellipsoid), 1.10x (Monge) -- at the
   // curvature-adapted scale (~150 samples) the Gaussian noise dominates, few of the outliers
   // (uniform in the bounding box) fall inside a neighbourhood and the adjacent-normal filter
   // removes most of those that do; plain least squares gains as much from the scale. The robust
-  // loss shows on e: ellipsoid |e_max| 0.58 against 0.96.
-  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 1.5}, {"monge", 0.143, 0.203, 0.86, 0.40, 1.05, 1.0}},
+  // loss showed on the jets' own e (ellipsoid |e_max| 0.58 against 0.96); e from the gradient of
+  // k follows k, so plain least squares now reads 0.97x (ellipsoid) and 1.03x (Monge) on |e_max|.
+  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.30, 0.39, 0.95, 0.88}, {"monge", 0.143, 0.203, 0.67, 0.52, 1.05, 1.0}},
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf("NOTE issue 3 bars not met: noisy k <= 0.05, |e| <= 0.4, robust >= 2x plain least squares\n");
@@ -144,19 +148,21 @@ TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
   // least squares measured 1.29x (ellipsoid), 1.02x (Monge).
   crest::CurvatureParams noise;
   noise.jet.noisy_scale = crest::JetParams::NoisyScale::Noise;
-  expectNoisyWithin({{"ellipsoid", 0.245, 0.18, 0.69, 1.08, 1.2, 0.0}, {"monge", 0.167, 0.218, 1.68, 0.31, 1.0, 0.0}},
+  // |e| from the gradient of k (extremality_mode Auto): ellipsoid 0.48 / 0.38, Monge 0.90 / 0.42.
+  expectNoisyWithin({{"ellipsoid", 0.245, 0.18, 0.53, 0.40, 1.2, 0.0}, {"monge", 0.167, 0.218, 1.68, 0.47, 1.0, 0.0}},
                     noise, "(noisy_scale noise)", "(noise, plain LS)");
 }
 
 TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormalsAndBoundedExtremalities) {
   // Exact e = 0 on both, so |e| is judged by its absolute rms and its maximum, in units of
   // 1 / R^2 (R the smallest curvature radius: sphere 1, torus tube 0.4; the clean bar is rms
-  // <= 0.02 / R^2). Measured + ~10 % (0.2 x spacing + 2 % outliers, defaults): sphere rms
-  // |e_max| / |e_min| 0.218 / 0.212, max 0.80; torus 0.517 / 0.064, max 1.49 (|e| 9.3 where
-  // k_max = 2.5): no point blows up. (The table's relative L2 of |e| used to divide by the
+  // <= 0.02 / R^2). Measured + ~10 % (0.2 x spacing + 2 % outliers, defaults, e from the
+  // gradient of k): sphere rms |e_max| / |e_min| 0.173 / 0.167, max 0.80; torus 0.088 / 0.021,
+  // max 0.28 (jets' own e: sphere 0.218 / 0.212, torus 0.517 / 0.064, max 1.49): no point
+  // blows up. (The table's relative L2 of |e| used to divide by the
   // ~1e-12 rounding residue of the exact e and printed ~1e12 for the torus.)
-  const struct { const char* name; double R, e_max, e_min, e_abs_max; } cases[] = {{"sphere", 1.0, 0.24, 0.235, 0.89},
-                                                                                    {"torus", 0.4, 0.57, 0.07, 1.64}};
+  const struct { const char* name; double R, e_max, e_min, e_abs_max; } cases[] = {{"sphere", 1.0, 0.19, 0.185, 0.89},
+                                                                                    {"torus", 0.4, 0.097, 0.0234, 0.31}};
   for (const auto& c : cases) {
     const auto m = run(c.name, 0.2, 0.02);
     const double r2 = c.R * c.R;
@@ -172,12 +178,12 @@ TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormalsAndBoundedExtremalities
 TEST_F(JetAccuracy, NoisyCurvatureScale) {
   crest::CurvatureParams cs;
   cs.jet.curvature_scale = true;
-  // Measured + ~10 % (see the header); the Monge |e_min| asserts its bar 0.4. Sphere and torus:
-  // absolute rms of |e| (exact e = 0; 1 / R^2 = 1 and 6.25) and max |e|.
-  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.64, 0.79, 0.95, 0.0, 23.5},
-                     {"monge", 0.143, 0.203, 0.86, 0.40, 1.0, 0.0, 20.7},
-                     {"sphere", 0.079, 0.080, 0.24, 0.235, 0.0, 0.0, 0.89},
-                     {"torus", 0.074, 0.116, 3.55, 0.44, 0.0, 0.0, 10.25}},
+  // Measured + ~10 % (see the header; e from the gradient of k, extremality_mode Auto). Sphere
+  // and torus: absolute rms of |e| (exact e = 0; 1 / R^2 = 1 and 6.25) and max |e|.
+  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.30, 0.39, 0.95, 0.0, 10.4},
+                     {"monge", 0.143, 0.203, 0.67, 0.52, 1.0, 0.0, 13.6},
+                     {"sphere", 0.079, 0.080, 0.19, 0.185, 0.0, 0.0, 0.89},
+                     {"torus", 0.074, 0.116, 0.61, 0.15, 0.0, 0.0, 1.95}},
                     cs, "(curv scale)", "(curv, plain LS)");
 }
 

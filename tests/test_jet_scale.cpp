@@ -24,12 +24,7 @@ namespace {
 using Scale = crest::JetParams::NoisyScale;
 
 crest::SurfaceSamples samples(const std::string& surface, double noise, double outliers) {
-  crest::SampleParams sp;
-  sp.count = 5000;
-  sp.seed = 7;
-  sp.noise = noise;
-  sp.outlier_fraction = outliers;
-  return crest::sampleSurface(*crest::makeSurface(surface), sp);
+  return crest_test::seededSamples(surface, noise, outliers);
 }
 
 crest::CurvatureResult run(const crest::SurfaceSamples& s, Scale scale) {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <crest/curvature_field.h>
+#include <crest/extremality.h>
 #include <crest/focal_curvature.h>
 #include <crest/jet_fit.h>
 #include <crest/neighbor_graph.h>
@@ -38,6 +39,13 @@ struct CurvatureParams {
   TensorParams tensor;   ///< used when method == Tensor
   FocalParams focal;     ///< used when method == Focal
   NormalParams normals;  ///< orientation of the normal guesses (viewpoint taken from the input)
+  /// e from the gradient of the fitted k over a wider ring (crest/extremality.h) after the
+  /// estimator. Auto: on for jets on a noisy cloud (noise ratio of the fit residuals, as the
+  /// jets' own noisy_scale Auto reads it, > extremality.auto_noise_threshold 0.05, i.e. noise
+  /// above ~0.05 x spacing), off otherwise, so clean and slightly noisy clouds keep the jets' e
+  /// bit for bit.
+  ExtremalityMode extremality_mode = ExtremalityMode::Auto;
+  ExtremalityParams extremality;
   int threads = 0;       ///< <= 0: OpenMP default; results do not depend on it
   /// Run the stages on a copy of the cloud sorted along a Morton curve and scatter the results
   /// back to input order (organized clouds are never reordered: the pixel grid is local

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <crest/curvature_field.h>
+#include <crest/extremality.h>
 #include <crest/jet_fit.h>
 #include <crest/neighbor_graph.h>
 #include <crest/normals.h>
@@ -167,7 +168,13 @@ class JetCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointNT,
     params_.validate();
     this->run(output, params_.jet_neighbors,
               [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
-                     const NeighborGraph* wide) { return estimateJetCurvature(p, g, n, params_, this->threads_, {}, wide); });
+                     const NeighborGraph* wide) {
+                // computeCurvature's default extremality post-pass (crest/extremality.h), so the
+                // facade stays bit for bit the pipeline on noisy clouds too.
+                CurvatureField f = estimateJetCurvature(p, g, n, params_, this->threads_, {}, wide);
+                applyExtremalityPostPass(p, g, f, ExtremalityMode::Auto, true, {}, this->threads_);
+                return f;
+              });
   }
 
  private:

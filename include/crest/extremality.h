@@ -1,0 +1,148 @@
+// Extremality coefficients from the gradient of the fitted curvature field: a post-pass over
+// any estimator's output that re-estimates e_max = d k_max / ds along t_max and
+// e_min = d k_min / ds along t_min as first derivatives of the per-point k over a ring wider
+// than the estimator's neighbourhood, instead of the estimator's own third-order coefficient.
+//
+// Why: a jet's cubic coefficients are far noisier than its curvature (their error grows like
+// (noise / spacing)^2 and falls only like 1 / K^2 with the sample count; research notes §2.6),
+// while k from the same jets is an order of magnitude better. Differentiating the k field once
+// more over a wider ring trades that for the (smaller, spatially correlated) noise of k
+// (research notes §2.6: "a second-stage fit of e from k over a larger stencil").
+//
+// Per point p (frame t_max, t_min, n of p):
+//  1. The ring: the samples within radius = radius_factor x the local spacing of p, gathered
+//     through the graph (breadth-first through points inside the radius, so a thin sheet's
+//     other side is not reached), whose normals are not obtuse to p's.
+//  2. Weighted least squares of k_max(u, v) and k_min(u, v) of the ring, (u, v) = tangent
+//     coordinates along (t_max, t_min), by a polynomial of degree 1 or 2; weight = Gaussian
+//     spatial kernel x 1 / sigma_k^2 (the fit's predicted variance of each neighbour's k,
+//     CurvatureField::sigma_k_max / sigma_k_min, floored), then a few IRLS steps with Tukey's
+//     biweight on the k residuals (an outlier's k is anything).
+//  3. e_max = d k_max / du at p, e_min = d k_min / dv at p: the sign follows p's stored t.
+// k_max of a neighbour is its larger principal curvature whatever the orientation of its t, so
+// no alignment of directions is needed; the field is smooth away from umbilics. Near-umbilic
+// points (k_max - k_min below umbilic_ratio (|k_max| + |k_min|) or below umbilic_sigmas x its
+// predicted noise), points with too few ring samples and failed solves keep their input e
+// and say so in ExtremalityResult::source: never a silent zero.
+//
+// \note Conventions (DESIGN.md): outward normals, convex positive, k_max >= k_min,
+//       t_max x t_min = normal, e = dk/ds along the stored t (flip t, flip e).
+#pragma once
+
+#include <crest/curvature_field.h>
+#include <crest/neighbor_graph.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace crest {
+
+// Measured (lab probe, defaults elsewhere; noise 0.2 x spacing + 2 % outliers, relative L2 of
+// |e_max| / |e_min|; "R" = radius_factor): ellipsoid 5k, jet e 0.58 / 0.71, R 8 0.29 / 0.47,
+// R 16 0.27 / 0.35, R 24 0.27 / 0.34; Monge bumps 5k, jet 0.78 / 0.29, R 11 0.56 / 0.38,
+// R 16 0.59 / 0.47, R 24 0.69 / 0.63; Monge 20k, jet 1.81 / 0.26, R 16 0.68 / 0.24, R 24
+// 0.48 / 0.31; ellipsoid 20k, jet 0.36 / 1.06, R 16 0.25 / 0.45, R 24 0.27 / 0.28. With exact
+// k and t the same fits read 0.18 / 0.21 (ellipsoid 5k, R 16): the rest is the bias of a plane
+// over a ring on which k is not linear. 20k crest lines (tests/test_crest_lines_accuracy),
+// noisy Monge P / R: jet e 0.73 / 0.27; R 12 0.63 / 0.28, R 14-18 0.78-0.92 / 0.44-0.64,
+// R 20 0.98 / 0.23, R 24 0.85 / 0.16; noisy ellipsoid 0.97 / 0.97 at R 16 (jet e 0.99 / 0.99).
+struct ExtremalityParams {
+  /// Ring radius in units of the local sample spacing (mean nearest-neighbour distance over the
+  /// point and its graph neighbours): 16, the crest-line optimum above and between the |e|
+  /// optima of 5k (11-24) and 20k (16-30) samples.
+  double radius_factor = 16.0;
+  /// Bending limit: the ring is cut to the ellipse (u |k_max| / bend)^2 + (v |k_min| / bend)^2
+  /// <= 1 in the tangent frame, i.e. to where the normal turns by less than ~bend radians
+  /// along each principal direction (farther out the tangent coordinates fold over a tight
+  /// rim, such as the ellipsoid's); 0 = off. 0.5: ellipsoid 5k |e_max| 0.49 -> 0.27 at R 16
+  /// (0.8: 0.40); the Monge bumps do not change.
+  double bend_limit = 0.5;
+  /// Polynomial degree of k(u, v): 1 (plane; unbiased for quadratic k on a symmetric ring) or 2
+  /// (the same error within +-0.03 on the cases above).
+  int degree = 1;
+  /// Gaussian spatial weight exp(-(d / (kernel_sigma x radius))^2 / 2); 0 = uniform.
+  double kernel_sigma = 0.5;
+  /// Weight each neighbour's k by 1 / max(sigma_k, sigma_floor x median sigma_k of the ring)^2
+  /// (NaN sigma_k, e.g. the tensor and focal estimators: uniform).
+  bool sigma_weights = true;
+  double sigma_floor = 0.5;
+  /// IRLS steps with Tukey's biweight (c = 4.685 MAD scales) on the k residuals; 0 = plain LS.
+  int robust_iterations = 3;
+  /// Near-umbilic points keep their input e (ExtremalitySource::NearUmbilic): k_max - k_min <=
+  /// umbilic_ratio (|k_max| + |k_min|) or <= umbilic_sigmas x hypot(sigma_k_max, sigma_k_min)
+  /// (t is then a coin toss). Kept small: on noisy clouds the gradient e is better than the jet
+  /// e at such points too (ellipsoid 5k |e_min| 0.50 with 0.05 / 2, 0.47 with none).
+  double umbilic_ratio = 0.02;
+  double umbilic_sigmas = 1.0;
+  /// Weight of the input e (the estimator's own) in the result: e = (1 - w) e_gradient +
+  /// w e_input where both are finite. 0: a mix of 0.2 lowers the ellipsoid |e| (5k 0.27 / 0.35
+  /// -> 0.17 / 0.31) but costs the crest lines (20k noisy Monge recall 0.61 -> 0.39) and, where
+  /// the jet e is bad, |e| (20k Monge |e_max| 0.68 -> 0.83).
+  double input_weight_max = 0.0;
+  double input_weight_min = 0.0;
+  /// ExtremalityMode::Auto runs the post-pass where the cloud's noise ratio (isNoisyCloud:
+  /// ~ noise sigma / spacing) exceeds this. Below, the jets' e is kept: at low noise the
+  /// gradient's bias costs more than the jets' noise on narrow features (5k Monge bumps |e_min|:
+  /// noise 0.01 x spacing jet 0.14, gradient 0.32; 0.05: 0.22 / 0.35 but |e_max| 0.67 / 0.57;
+  /// ellipsoid 0.05: jet 0.36 / 0.48, gradient 0.27 / 0.25; 0.1: 0.45 / 0.60 and 0.26 / 0.29).
+  /// The ratio reads 0.056 at noise 0.05 x spacing, 0.10 at 0.1, ~0.17 at 0.2.
+  double auto_noise_threshold = 0.05;
+  /// Fewer ring samples than this keep the input e (TooFewSamples).
+  int min_samples = 12;
+  /// At most this many ring samples, the nearest.
+  int max_samples = 1500;
+  /// Throws std::invalid_argument naming the bad field.
+  void validate() const;
+};
+
+/// When computeCurvature runs the post-pass (CurvatureParams::extremality_mode).
+enum class ExtremalityMode {
+  Off,   ///< the estimator's e
+  On,    ///< always (any estimator; without sigma_k the weights are spatial only)
+  Auto,  ///< jets on a noisy cloud (see CurvatureParams::extremality_mode)
+};
+const char* toString(ExtremalityMode m);
+/// "off" | "on" | "auto"; throws std::invalid_argument otherwise.
+ExtremalityMode extremalityModeFromString(const char* name);
+
+/// Where each point's e came from.
+enum class ExtremalitySource : std::uint8_t {
+  Gradient = 0,       ///< re-estimated from the gradient of k
+  Invalid = 1,        ///< the point has no estimate (field quality not Ok): e stays NaN
+  NearUmbilic = 2,    ///< t (and e) undefined: the input e kept
+  TooFewSamples = 3,  ///< ring too small: the input e kept
+  FitFailed = 4,      ///< singular ring (e.g. all samples on a line): the input e kept
+};
+const char* toString(ExtremalitySource s);
+
+struct ExtremalityResult {
+  Eigen::VectorXf e_max, e_min;               ///< per point, in the stored orientation of t
+  std::vector<std::uint8_t> source;           ///< ExtremalitySource per point
+  int countFrom(ExtremalitySource s) const;   ///< how many points have source s
+};
+
+/// e from the gradient of the k field. `points` (3 x N) and `graph` as the field was estimated
+/// on; `field` supplies k, t, normals, sigma_k and the input e kept where the gradient is not
+/// defined. Parallel over points; independent of `threads` (<= 0: OpenMP default).
+ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const CurvatureField& field,
+                                        const NeighborGraph& graph, const ExtremalityParams& params = {},
+                                        int threads = 0);
+
+/// Auto's test: the field's median fit residual over twice the mean nearest-neighbour distance
+/// of `graph` (~ noise sigma / spacing) above `noise_threshold`.
+bool isNoisyCloud(const CurvatureField& field, const NeighborGraph& graph, double noise_threshold);
+
+/// The pipeline's post-pass (computeCurvature and the PCL jet facade run this one call): if
+/// mode is On, or Auto with `jets` (the field came from the jet estimator) and
+/// isNoisyCloud(field, graph, params.auto_noise_threshold), estimateExtremalities is written
+/// into field. Returns whether it ran.
+bool applyExtremalityPostPass(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, CurvatureField& field,
+                              ExtremalityMode mode, bool jets, const ExtremalityParams& params = {},
+                              int threads = 0);
+
+/// estimateExtremalities written into field.e_max / e_min (every point; kept ones unchanged).
+void applyExtremalities(CurvatureField& field, const ExtremalityResult& r);
+
+}  // namespace crest

@@ -1,0 +1,262 @@
+// Extremalities from the gradient of the k field (crest/extremality.h): exact values on analytic
+// surfaces fed with their exact k and t, the conventions (sign follows t, umbilics and invalid
+// points never a silent zero), and the pipeline hook (computeCurvature's extremality_mode Auto
+// on noisy jets, off on clean clouds).
+#include "jet_accuracy_eval.h"
+
+#include <crest/analytic_surface.h>
+#include <crest/curvature.h>
+#include <crest/extremality.h>
+#include <crest/neighbor_graph.h>
+
+#include "detail/focal_kernels.h"  // medianNoiseRatio
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <stdexcept>
+
+namespace {
+
+struct Exact {
+  crest::SurfaceSamples s;
+  crest::NeighborGraph graph;
+  crest::CurvatureField field;  ///< exact k, t, normal; e_max / e_min = `input_e`; sigma_k NaN
+};
+
+// Clean samples with their exact fields, as if an estimator had returned them.
+Exact exactField(const std::string& surface, int count, float input_e = std::numeric_limits<float>::quiet_NaN()) {
+  Exact x;
+  crest::SampleParams sp;
+  sp.count = count;
+  sp.seed = 3;
+  x.s = crest::sampleSurface(*crest::makeSurface(surface), sp);
+  x.graph = crest::buildNeighborGraph(x.s.points, crest::NeighborhoodParams::knn(20), 1);
+  x.field.resize(count, crest::EstimateQuality::Ok);
+  x.field.normal = x.s.normals;
+  x.field.t_max = x.s.t_max;
+  x.field.t_min = x.s.t_min;
+  x.field.k_max = x.s.k_max;
+  x.field.k_min = x.s.k_min;
+  x.field.e_max.setConstant(input_e);
+  x.field.e_min.setConstant(input_e);
+  x.field.residual.setZero();
+  return x;
+}
+
+// Signed relative L2 of e against the exact e (same t orientation), over points whose e came
+// from the gradient and that lie farther than `margin` from a patch boundary.
+double signedRel(const Exact& x, const crest::ExtremalityResult& r, bool max_dir, double margin = 0.0) {
+  double d = 0, e = 0;
+  for (int i = 0; i < x.s.size(); ++i) {
+    if (r.source[i] != static_cast<std::uint8_t>(crest::ExtremalitySource::Gradient)) continue;
+    if (!(x.s.boundary_distance[i] > margin)) continue;
+    const double est = max_dir ? r.e_max[i] : r.e_min[i], ex = max_dir ? x.s.e_max[i] : x.s.e_min[i];
+    d += (est - ex) * (est - ex);
+    e += ex * ex;
+  }
+  return std::sqrt(d / e);
+}
+
+// Ellipsoid (1.5, 1, 0.6), 5,000 samples, exact k and t: the gradient of k along t is e, sign
+// included. Measured: e_max 0.174, e_min 0.126 (the bias of a plane over a 16-spacing ring on
+// which k is not linear; radius 8: 0.131 / 0.073). Near-umbilic points keep their input e.
+TEST(Extremality, EllipsoidExactCurvatureGivesExactExtremalities) {
+  const Exact x = exactField("ellipsoid", 5000);
+  const crest::ExtremalityResult r = crest::estimateExtremalities(x.s.points, x.field, x.graph);
+  const double emax = signedRel(x, r, true), emin = signedRel(x, r, false);
+  const int grad = r.countFrom(crest::ExtremalitySource::Gradient), umb = r.countFrom(crest::ExtremalitySource::NearUmbilic);
+  std::printf("ellipsoid exact k: signed rel L2 e_max %.4f e_min %.4f; gradient %d, near-umbilic %d\n", emax, emin, grad,
+              umb);
+  EXPECT_LE(emax, 0.19);
+  EXPECT_LE(emin, 0.14);
+  EXPECT_GE(grad, 4950);
+  EXPECT_EQ(grad + umb, 5000);
+  // A finer ring has less bias (it is the curvature of k over the ring).
+  crest::ExtremalityParams fine;
+  fine.radius_factor = 8;
+  const crest::ExtremalityResult rf = crest::estimateExtremalities(x.s.points, x.field, x.graph, fine);
+  const double fmax = signedRel(x, rf, true), fmin = signedRel(x, rf, false);
+  std::printf("ellipsoid exact k, radius 8: e_max %.4f e_min %.4f\n", fmax, fmin);
+  EXPECT_LE(fmax, 0.82 * emax);  // measured 0.75x
+  EXPECT_LE(fmin, 0.65 * emin);  // 0.58x
+}
+
+// Torus (R 1, r 0.4): e = 0 everywhere, but k_min = cos v / (R + r cos v) changes fast along
+// t_max (the meridian): d k_min / ds = -R sin v / (r (R + r cos v)^2). The gradient must not
+// leak that cross derivative into e_min (nor anything into e_max, k_max = 1/r is constant).
+TEST(Extremality, TorusCrossDerivativeDoesNotLeak) {
+  const Exact x = exactField("torus", 5000);
+  const crest::ExtremalityResult r = crest::estimateExtremalities(x.s.points, x.field, x.graph);
+  double cross = 0, emax = 0, emin = 0;
+  int n = 0;
+  for (int i = 0; i < x.s.size(); ++i) {
+    if (r.source[i] != 0) continue;
+    const double v = x.s.uv(1, i);
+    cross += std::pow(1.0 * std::sin(v) / (0.4 * std::pow(1.0 + 0.4 * std::cos(v), 2)), 2);
+    emax += double(r.e_max[i]) * r.e_max[i];
+    emin += double(r.e_min[i]) * r.e_min[i];
+    ++n;
+  }
+  cross = std::sqrt(cross / n);
+  emax = std::sqrt(emax / n);
+  emin = std::sqrt(emin / n);
+  std::printf("torus exact k: rms |e_max| %.4f |e_min| %.4f against rms cross derivative %.3f (%d points)\n", emax,
+              emin, cross, n);
+  EXPECT_EQ(n, 5000);
+  EXPECT_LE(emax, 1e-4);          // k_max constant: exact up to float rounding
+  EXPECT_LE(emin, 0.018 * cross);  // measured 1.6 % (0.033 of 2.05)
+  EXPECT_GE(cross, 1.0);
+}
+
+// Flipping t flips e; the magnitude does not move.
+TEST(Extremality, SignFollowsDirection) {
+  Exact x = exactField("ellipsoid", 3000);
+  const crest::ExtremalityResult a = crest::estimateExtremalities(x.s.points, x.field, x.graph);
+  for (int i = 0; i < x.s.size(); i += 2) {  // every other point: t_max x t_min = n still holds
+    x.field.t_max.col(i) *= -1.0f;
+    x.field.t_min.col(i) *= -1.0f;
+  }
+  const crest::ExtremalityResult b = crest::estimateExtremalities(x.s.points, x.field, x.graph);
+  int checked = 0;
+  for (int i = 0; i < x.s.size(); ++i) {
+    if (a.source[i] != 0) continue;
+    const float s = i % 2 == 0 ? -1.0f : 1.0f;
+    EXPECT_NEAR(b.e_max[i], s * a.e_max[i], 1e-4f * (1.0f + std::abs(a.e_max[i]))) << i;
+    EXPECT_NEAR(b.e_min[i], s * a.e_min[i], 1e-4f * (1.0f + std::abs(a.e_min[i]))) << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, 2900);
+}
+
+// Sphere: umbilic everywhere, t undefined: every point keeps its input e (here NaN and 0.25),
+// flagged; an invalid point stays NaN and Invalid.
+TEST(Extremality, UmbilicsAndInvalidPointsKeepTheirInput) {
+  for (const float input : {std::numeric_limits<float>::quiet_NaN(), 0.25f}) {
+    Exact x = exactField("sphere", 2000, input);
+    x.field.invalidate(7, crest::EstimateQuality::FitFailed);
+    const crest::ExtremalityResult r = crest::estimateExtremalities(x.s.points, x.field, x.graph);
+    EXPECT_EQ(r.countFrom(crest::ExtremalitySource::NearUmbilic), 1999);
+    EXPECT_EQ(r.source[7], static_cast<std::uint8_t>(crest::ExtremalitySource::Invalid));
+    EXPECT_TRUE(std::isnan(r.e_max[7]) && std::isnan(r.e_min[7]));
+    for (int i = 0; i < 2000; ++i) {
+      if (i == 7) continue;
+      if (std::isnan(input)) {
+        EXPECT_TRUE(std::isnan(r.e_max[i]) && std::isnan(r.e_min[i])) << i;
+      } else {
+        EXPECT_EQ(r.e_max[i], input) << i;
+        EXPECT_EQ(r.e_min[i], input) << i;
+      }
+    }
+  }
+}
+
+TEST(Extremality, BadParametersThrow) {
+  const Exact x = exactField("sphere", 200);
+  crest::ExtremalityParams p;
+  p.radius_factor = 0;
+  EXPECT_THROW(crest::estimateExtremalities(x.s.points, x.field, x.graph, p), std::invalid_argument);
+  p = {};
+  p.degree = 3;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.input_weight_min = 1.5;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.max_samples = 5;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  const Eigen::Matrix3Xf fewer = x.s.points.leftCols(100);
+  EXPECT_THROW(crest::estimateExtremalities(fewer, x.field, x.graph), std::invalid_argument);
+  EXPECT_EQ(crest::extremalityModeFromString("auto"), crest::ExtremalityMode::Auto);
+  EXPECT_THROW(crest::extremalityModeFromString("yes"), std::invalid_argument);
+}
+
+// 5,000 seeded samples through computeCurvature twice: defaults (extremality_mode Auto) and Off.
+struct AutoAndOff {
+  crest::SurfaceSamples s;
+  crest::CurvatureResult a, b;  ///< Auto, Off
+};
+AutoAndOff autoAndOff(const char* surface, double noise, double outliers) {
+  AutoAndOff r;
+  r.s = crest_test::seededSamples(surface, noise, outliers);
+  crest::CurvatureInput in;
+  in.points = &r.s.points;
+  crest::CurvatureParams off;
+  off.extremality_mode = crest::ExtremalityMode::Off;
+  r.a = crest::computeCurvature(in);
+  r.b = crest::computeCurvature(in, off);
+  return r;
+}
+
+// The pipeline hook on the issue-3 noisy case (0.2 x spacing + 2 % outliers, 5k ellipsoid):
+// Auto turns the post-pass on and |e| falls from the jets' 0.58 / 0.71 to 0.27 / 0.35; k, t and
+// everything else are the jets' bit for bit; 1 and 2 threads agree bit for bit.
+TEST(ExtremalityPipeline, NoisyEllipsoidAutoBeatsJetExtremalities) {
+  const AutoAndOff r = autoAndOff("ellipsoid", 0.2, 0.02);
+  const crest::SurfaceSamples& s = r.s;
+  const crest::CurvatureResult &a = r.a, &b = r.b;
+  crest_test::printMetricsHeader();
+  const auto ma = crest_test::evaluateField(s, a.field, true, 0.0), mb = crest_test::evaluateField(s, b.field, true, 0.0);
+  crest_test::printMetrics("ellipsoid noisy auto", ma);
+  crest_test::printMetrics("ellipsoid noisy jet e", mb);
+  EXPECT_EQ(ma.invalid, 0);
+  EXPECT_LE(ma.e_max, 0.30);  // measured + ~10 %; issue 3 bar 0.4
+  EXPECT_LE(ma.e_min, 0.39);
+  EXPECT_LE(ma.e_max, 0.6 * mb.e_max);
+  EXPECT_LE(ma.e_min, 0.6 * mb.e_min);
+  ASSERT_EQ(a.field.quality, b.field.quality);
+  int same_k = 0, changed_e = 0, valid = 0;
+  for (int i = 0; i < s.size(); ++i) {
+    if (!a.field.valid(i)) continue;
+    ++valid;
+    same_k += a.field.k_max[i] == b.field.k_max[i] && a.field.k_min[i] == b.field.k_min[i] &&
+              a.field.t_max.col(i) == b.field.t_max.col(i) && a.field.normal.col(i) == b.field.normal.col(i);
+    changed_e += a.field.e_max[i] != b.field.e_max[i];
+  }
+  EXPECT_EQ(same_k, valid);
+  EXPECT_GT(changed_e, valid * 9 / 10);
+  // The hook is exactly the functional core on the jets' field (input order), any thread count.
+  const crest::ExtremalityResult r1 = crest::estimateExtremalities(s.points, b.field, b.graph, {}, 1);
+  const crest::ExtremalityResult r2 = crest::estimateExtremalities(s.points, b.field, b.graph, {}, 2);
+  EXPECT_EQ(r1.source, r2.source);
+  EXPECT_TRUE((r1.e_max.array() == r2.e_max.array() || (r1.e_max.array().isNaN() && r2.e_max.array().isNaN())).all());
+  EXPECT_TRUE((r1.e_min.array() == r2.e_min.array() || (r1.e_min.array().isNaN() && r2.e_min.array().isNaN())).all());
+  int differ = 0;
+  for (int i = 0; i < s.size(); ++i)
+    if (a.field.valid(i) && std::abs(r1.e_max[i] - a.field.e_max[i]) > 1e-5f * (1.0f + std::abs(r1.e_max[i]))) ++differ;
+  EXPECT_EQ(differ, 0);
+  std::printf("sources: gradient %d, near-umbilic %d, too few %d, failed %d, invalid %d\n",
+              r1.countFrom(crest::ExtremalitySource::Gradient), r1.countFrom(crest::ExtremalitySource::NearUmbilic),
+              r1.countFrom(crest::ExtremalitySource::TooFewSamples), r1.countFrom(crest::ExtremalitySource::FitFailed),
+              r1.countFrom(crest::ExtremalitySource::Invalid));
+}
+
+// Clean clouds: Auto leaves the jets' e alone, bit for bit (clean bars are met by the jets).
+TEST(ExtremalityPipeline, CleanCloudKeepsJetExtremalities) {
+  const AutoAndOff r = autoAndOff("ellipsoid", 0.0, 0.0);
+  const crest::CurvatureResult &a = r.a, &b = r.b;
+  ASSERT_EQ(a.field.quality, b.field.quality);
+  for (int i = 0; i < a.field.size(); ++i) {
+    if (!a.field.valid(i)) continue;
+    ASSERT_EQ(a.field.e_max[i], b.field.e_max[i]) << i;
+    ASSERT_EQ(a.field.e_min[i], b.field.e_min[i]) << i;
+  }
+  EXPECT_FALSE(crest::isNoisyCloud(a.field, a.graph, crest::ExtremalityParams{}.auto_noise_threshold));
+}
+
+// Slightly noisy clouds (0.02 x spacing) are noisy for the jets' scale choice but keep the jets'
+// e: the post-pass starts at a noise ratio of 0.05 (ExtremalityParams::auto_noise_threshold).
+TEST(ExtremalityPipeline, SlightNoiseKeepsJetExtremalities) {
+  const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.02, 0.0);
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  const crest::CurvatureResult r = crest::computeCurvature(in);
+  const double ratio = crest::detail::medianNoiseRatio(r.field.residual, r.graph.meanSpacing());
+  std::printf("ellipsoid noise 0.02: cloud noise ratio %.4f\n", ratio);
+  EXPECT_TRUE(crest::isNoisyCloud(r.field, r.graph, crest::JetParams{}.auto_noise_threshold));
+  EXPECT_FALSE(crest::isNoisyCloud(r.field, r.graph, crest::ExtremalityParams{}.auto_noise_threshold));
+}
+
+}  // namespace
