@@ -210,9 +210,9 @@ TEST(CrestSignificance, WindowFollowsTheRadiusOfARoundedCrest) {
   const Eigen::MatrixXf off = crest::crestSignificance(p.pts, p.field, ridgeLine(7 * kH));
   const double expect = kp / kSigma;
   std::printf("fillet plateau r = 30 h: fixed 16 h window z median %.2f; by curvature %.1f (expected %.1f); 7 h off the "
-              "middle: %d of %d points -inf\n",
+              "middle: %d of %d z values (points x scales) -inf\n",
               median(z16.row(0).transpose()), median(z.row(0).transpose()), expect,
-              int((off.array() == -std::numeric_limits<float>::infinity()).count()), int(off.cols()));
+              int((off.array() == -std::numeric_limits<float>::infinity()).count()), int(off.size()));
   EXPECT_LT(z16.cwiseAbs().maxCoeff(), 1.0f);
   EXPECT_NEAR(median(z.row(0).transpose()), expect, 0.05 * expect);
   EXPECT_GT(z.row(0).minCoeff(), 0.9 * expect);
