@@ -82,6 +82,9 @@ void JetParams::validate() const {
   if (!(minor_curvature_floor >= 0.0 && minor_curvature_floor <= 1.0))
     throw std::invalid_argument("JetParams.minor_curvature_floor must be in [0, 1]");
   if (extremality_factor < 1) throw std::invalid_argument("JetParams.extremality_factor must be >= 1");
+  if (!(extremality_anisotropy >= 1.0))
+    throw std::invalid_argument("JetParams.extremality_anisotropy must be >= 1");
+  if (extremality_max_neighbors < 1) throw std::invalid_argument("JetParams.extremality_max_neighbors must be >= 1");
   if (circle_iterations < 0) throw std::invalid_argument("JetParams.circle_iterations must be >= 0");
   if (!(circle_clip >= 0.0 && circle_clip < 1.0)) throw std::invalid_argument("JetParams.circle_clip must be in [0, 1)");
   if (!(max_condition > 1.0)) throw std::invalid_argument("JetParams.max_condition must be > 1");
@@ -233,6 +236,9 @@ struct PointFitter {
   RingGatherer gather;
   std::vector<float> xyz, nrm;
   Eigen::VectorXd z0;  // circle-correction scratch
+  Eigen::Matrix3Xd d_keep;  // directional-neighbourhood scratch: the loaded samples, distance order
+  Eigen::VectorXd mask_keep;
+  std::vector<std::pair<double, int>> keys;
   Eigen::Vector3d p, n0;
   int samples = 0;
   PointFitter(const Eigen::Matrix3Xf& pp, const Eigen::Matrix3Xf& n, const NeighborGraph& g, const NeighborGraph* nr)
@@ -271,6 +277,32 @@ struct PointFitter {
 
   JetCore fitPrefix(int count, const JetParams& prm, bool want_cov, int degree = 0) {
     return detail::fitJetCore(ws, std::min(count, samples), p, n0, prm, want_cov, degree);
+  }
+
+  // Fits the `count` loaded samples nearest to p in the metric (d.t)^2 + a^2 (d.s)^2 + (d.n)^2,
+  // s = n x t: an ellipse a times longer along t than across (JetParams::extremality_anisotropy).
+  // The workspace's samples are restored (distance order) afterwards.
+  JetCore fitDirectional(const Eigen::Vector3d& t, const Eigen::Vector3d& n, double a, int count, const JetParams& prm) {
+    const int ns = samples;
+    count = std::min(count, ns - 1);
+    d_keep = ws.d.leftCols(ns);
+    mask_keep = ws.mask.head(ns);
+    const Eigen::Vector3d s = n.cross(t);
+    keys.resize(ns - 1);
+    for (int j = 1; j < ns; ++j) {
+      const Eigen::Vector3d d = d_keep.col(j);
+      const double x = d.dot(t), y = d.dot(s), z = d.dot(n);
+      keys[j - 1] = {x * x + a * a * y * y + z * z, j};  // ties (none in practice) broken by index: deterministic
+    }
+    std::partial_sort(keys.begin(), keys.begin() + count, keys.end());
+    for (int q = 0; q < count; ++q) {  // column 0 (p itself) stays
+      ws.d.col(q + 1) = d_keep.col(keys[q].second);
+      ws.mask[q + 1] = mask_keep[keys[q].second];
+    }
+    const JetCore jc = detail::fitJetCore(ws, count + 1, p, n0, prm, false);
+    ws.d.leftCols(ns) = d_keep;
+    ws.mask.head(ns) = mask_keep;
+    return jc;
   }
 };
 
@@ -488,8 +520,10 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     }
     std::nth_element(sps, sps + ms / 2, sps + ms);
     const double sp = sps[ms / 2];
-    if (f.load(i, prm.scale_max_neighbors, prm) != EstimateQuality::Ok) return;
-    const int avail = f.samples - 1;
+    const bool directional = prm.extremality_anisotropy != 1.0;
+    const int load = std::max(prm.scale_max_neighbors, directional ? prm.extremality_max_neighbors : 0);
+    if (f.load(i, load, prm) != EstimateQuality::Ok) return;
+    const int avail = std::min(f.samples - 1, prm.scale_max_neighbors);
     JetParams pk = params;
     pk.degree = std::min(prm.degree, prm.scale_degree);
     const detail::JetCore pilot = f.fitPrefix(std::min(prm.pilot_neighbors, avail) + 1, pk, false);
@@ -529,15 +563,23 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
         }
       }
     }
-    // e along the stored directions from a degree-3 fit on a wider neighbourhood.
+    // e along the stored directions from degree-3 fits on wider neighbourhoods: e_min (and
+    // e_max if not directional) on the extremality_factor x K1 nearest, e_max on as many samples
+    // in an ellipse elongated along t_max (JetParams::extremality_anisotropy).
     out.e_max[i] = out.e_min[i] = std::numeric_limits<float>::quiet_NaN();
-    const int ne = std::min(prm.extremality_factor * K1 + 1, f.samples);
+    const int ne = std::min(prm.extremality_factor * K1 + 1, avail + 1);
     JetParams pe = params;
     pe.degree = std::min(prm.degree, 3);
     const detail::JetCore je = f.fitPrefix(ne, pe, false);
     if (je.quality == EstimateQuality::Ok && je.degree >= 3) {
       out.e_max[i] = static_cast<float>(detail::extremalityAlong(je, t_max));
       out.e_min[i] = static_cast<float>(detail::extremalityAlong(je, t_min));
+    }
+    if (directional) {  // where this fit fails, e_max stays the isotropic fit's
+      const detail::JetCore jd = f.fitDirectional(t_max, out.normal.col(i).cast<double>(), prm.extremality_anisotropy,
+                                                  prm.extremality_factor * K1, pe);
+      if (jd.quality == EstimateQuality::Ok && jd.degree >= 3)
+        out.e_max[i] = static_cast<float>(detail::extremalityAlong(jd, t_max));
     }
   });
   return field;

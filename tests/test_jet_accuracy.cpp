@@ -11,11 +11,15 @@
 //   clean ellipsoid + Monge bumps: k <= 0.005, |e| <= 0.10, t_max <= 0.5 deg  -- met;
 //   sphere, cylinder, torus clean: k <= 0.005, rms |e| <= 0.02 / R^2            -- met with R the
 //     smallest curvature radius (torus: tube radius 0.4, bar 0.125; 0.069 measured);
-//   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- NOT met: the
-//     per-point jets reach k 0.15-0.23, |e| 0.28-1.5 (CGAL's best hand-picked setting per case:
-//     k 0.09-0.15, |e| 0.5). The assertions below pin what we reach so it cannot regress;
-//   robust vs plain least squares on k: 2x asked, 1.02-1.29x reached -- NOT met.
-// Opt-in JetParams::curvature_scale (per-point K ~ kappa^-0.4, quadratic + osculating-circle
+//   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- NOT met for k
+//     (defaults: ellipsoid 0.068 / 0.099, Monge 0.130 / 0.184; CGAL's best hand-picked setting
+//     per case: k 0.09-0.15, |e| 0.5); |e| see below. The assertions pin what we reach;
+//   robust vs plain least squares on k: 2x asked, 1.01x / 1.10x reached -- NOT met, and not
+//     reachable with these clouds: the outliers are uniform in the bounding box, so few fall in
+//     a neighbourhood (the adjacent-normal filter drops most of those), and the robust fit's k is
+//     the same with and without them (ellipsoid 0.0677 / 0.0986 with, 0.0674 / 0.0990 without):
+//     plain least squares has almost nothing to lose to them on k.
+// JetParams::curvature_scale (the default's path on these clouds) (per-point K ~ kappa^-0.4, quadratic + osculating-circle
 // correction, e from a cubic on 4x as many samples), same noisy cases: ellipsoid k 0.068 / 0.099,
 //   |e| 0.58 / 0.71 (0.27 / 0.35 with e from the gradient of k, the default extremality_mode
 //   Auto); Monge k 0.130 / 0.184, |e| 0.78 / 0.29 (0.61 / 0.47); sphere k
@@ -87,11 +91,15 @@ void expectNoisyWithin(const std::vector<NoisyLimits>& cases, const crest::Curva
     EXPECT_LE(m.e_min, c.e_min) << c.name;
     EXPECT_GE(m.outward, 0.99) << c.name;
     EXPECT_TRUE(std::isfinite(m.e_abs_max)) << c.name << ": a valid point with a non-finite e";
-    if (c.e_abs_max > 0) EXPECT_LE(m.e_abs_max, c.e_abs_max) << c.name;
+    if (c.e_abs_max > 0) {
+      EXPECT_LE(m.e_abs_max, c.e_abs_max) << c.name;
+    }
     if (c.ls_ratio <= 0) continue;
     const auto ls = run(c.name, 0.2, 0.02, plain, plain_label);
     EXPECT_LE(c.ls_ratio * m.k_pair, ls.k_pair) << c.name << ": robust fit vs least squares";
-    if (c.e_ratio > 0) EXPECT_LE(c.e_ratio * m.e_max, ls.e_max) << c.name << ": robust fit vs least squares on |e_max|";
+    if (c.e_ratio > 0) {
+      EXPECT_LE(c.e_ratio * m.e_max, ls.e_max) << c.name << ": robust fit vs least squares on |e_max|";
+    }
   }
 }
 

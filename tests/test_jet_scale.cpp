@@ -114,4 +114,38 @@ TEST(JetScale, LowNoiseRefitsEveryNoisyPoint) {
   }
 }
 
+TEST(JetScale, DirectionalExtremalityNeighbourhoodIsOptIn) {
+  // JetParams::extremality_anisotropy (opt-in, default 1): e_max from an ellipse elongated 2:1
+  // along t_max. Noise 0.05 x spacing, no outliers, the jets' own e (post-pass off). It changes
+  // e_max only (every other field bit for bit). Measured |e_max| 1 -> 2: ellipsoid 0.359 ->
+  // 0.218, Monge 0.665 -> 0.838 (the loss that keeps it opt-in; at 0.2 x spacing the Monge
+  // gains, 0.78 -> 0.66, but there the post-pass replaces the jets' e).
+  const struct { const char* name; double iso, directional; } cases[] = {{"ellipsoid", 0.395, 0.24},
+                                                                         {"monge", 0.73, 0.92}};
+  crest_test::printMetricsHeader();
+  for (const auto& c : cases) {
+    const auto surf = crest::makeSurface(c.name);
+    const crest::SurfaceSamples s = samples(c.name, 0.05, 0.0);
+    crest::CurvatureInput in;
+    in.points = &s.points;
+    crest::CurvatureParams cp;
+    cp.extremality_mode = crest::ExtremalityMode::Off;
+    const crest::CurvatureResult a = crest::computeCurvature(in, cp);
+    cp.jet.extremality_anisotropy = 2.0;
+    const crest::CurvatureResult d = crest::computeCurvature(in, cp);
+    const auto ma = crest_test::evaluateField(s, a.field, surf->closed(), 0.15);
+    const auto md = crest_test::evaluateField(s, d.field, surf->closed(), 0.15);
+    crest_test::printMetrics(std::string(c.name) + " 0.05 isotropic e", ma);
+    crest_test::printMetrics(std::string(c.name) + " 0.05 directional e", md);
+    EXPECT_GT(cloudRatio(a), crest::JetParams{}.auto_noise_threshold) << c.name << ": not on the Curvature path";
+    EXPECT_EQ(md.invalid, 0) << c.name;
+    EXPECT_LE(ma.e_max, c.iso) << c.name;
+    EXPECT_LE(md.e_max, c.directional) << c.name;
+    crest::CurvatureField same = d.field;
+    same.e_max = a.field.e_max;
+    EXPECT_TRUE(sameField(same, a.field)) << c.name << ": a field other than e_max changed";
+    EXPECT_FALSE(sameField(d.field, a.field)) << c.name;
+  }
+}
+
 }  // namespace

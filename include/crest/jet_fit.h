@@ -141,6 +141,22 @@ struct JetParams {
   double minor_curvature_floor = 0.3;
   int extremality_factor = 4;
   int scale_max_neighbors = 400;
+  /// curvature_scale, opt-in (> 1): e_max, the derivative of k_max along t_max, is fitted on
+  /// the extremality_factor x K samples nearest in a metric that counts distances across t_max
+  /// extremality_anisotropy times (an ellipse elongated along t_max), chosen among the
+  /// extremality_max_neighbors nearest (which truncate the ellipse's ends where K is large).
+  /// Same number of samples, but the cubic term along t_max gets more leverage and the terms
+  /// across t_max, which bias it, less room. Measured, 5k, 0.2 x spacing + 2 % outliers, jets'
+  /// own e (extremality post-pass off), anisotropy 1 -> 2: ellipsoid |e_max| 0.58 -> 0.29,
+  /// Monge 0.78 -> 0.66, rms |e_max| torus 3.23 -> 1.99, sphere 0.218 -> 0.085 (2 the best of
+  /// 1.5, 2, 2.5, 3; 800 the best of 500, 600, 800, 1200, 1600). At lower noise the Monge loses:
+  /// 0.05 x spacing 0.67 -> 0.84, 0.01 / 0.03 ~0.62 / ~0.65 -> 0.77 / 0.84 (ellipsoid 0.36 ->
+  /// 0.22 at 0.05). Not the default: it costs 1.5-1.9x the noisy-cloud jet time (the 800-sample
+  /// gather and a fit more), and above cloud noise ratio 0.05 the extremality post-pass
+  /// (crest/extremality.h) replaces the jets' e anyway. e_min keeps the isotropic
+  /// neighbourhood (elongated along t_min it lost: ellipsoid 0.71 -> 0.83, Monge 0.29 -> 0.43).
+  double extremality_anisotropy = 1.0;
+  int extremality_max_neighbors = 800;
   /// curvature_scale: osculating-circle correction of the noisy quadratic fits: a parabola fitted to a surface of
   /// normal curvature kappa over radius r reads kappa (1 + (kappa r)^2 / 4) (the quartic term
   /// kappa^3 r^4 / 8 of every normal section), which at the scales noise needs is the dominant
