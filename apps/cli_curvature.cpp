@@ -15,6 +15,8 @@ std::vector<Option> estimateOptions() {
       {"robust", 0, "none|huber|tukey|welsch", toString(d.jet.robust), "M-estimator of the robust jet fit (jet only)"},
       {"noisy-scale", 0, "noise|curvature|auto", toString(d.jet.noisy_scale),
        "refit of noisy points: K from the noise level, curvature-adapted K,\nor auto (curvature if the cloud is noisy; jet only)"},
+      {"extremality", 0, "off|on|auto", toString(d.extremality_mode),
+       "e from the gradient of k over a wider ring after the estimator:\nauto runs it for jets on noisy clouds (noise above ~0.05 x spacing)"},
   };
 }
 
@@ -35,6 +37,8 @@ CurvatureParams curvatureParams(const Args& a) {
       a.choice("robust", toString(p.jet.robust), {"none", "huber", "tukey", "welsch"}).c_str());
   p.jet.noisy_scale = noisyScaleFromString(
       a.choice("noisy-scale", toString(p.jet.noisy_scale), {"noise", "curvature", "auto"}).c_str());
+  p.extremality_mode = extremalityModeFromString(
+      a.choice("extremality", toString(p.extremality_mode), {"off", "on", "auto"}).c_str());
   p.threads = a.threads();
   p.normals.threads = p.threads;
   try {
@@ -55,6 +59,7 @@ std::string describe(const CurvatureParams& p) {
   s << ", method " << toString(p.method);
   if (p.method == CurvatureMethod::Jet) s << " (degree " << p.jet.degree << ", robust " << toString(p.jet.robust)
                                            << ", noisy scale " << toString(p.jet.noisy_scale) << ")";
+  s << ", extremality " << toString(p.extremality_mode);
   s << ", threads " << p.threads << (p.threads <= 0 ? " (all cores)" : "");
   return s.str();
 }
@@ -81,6 +86,7 @@ void describe(const CurvatureParams& p, Json& j) {
       j.value("focal_matrix_free", p.focal.matrix_free).value("focal_refine_normals", p.focal.refine_normals);
       break;
   }
+  j.value("extremality", toString(p.extremality_mode));
   j.value("threads", p.threads);
 }
 

@@ -10,7 +10,7 @@
 namespace crest {
 namespace cli {
 
-/// -k/--knn, --radius, --method, --degree, --robust.
+/// -k/--knn, --radius, --method, --degree, --robust, --noisy-scale, --extremality.
 std::vector<Option> estimateOptions();
 
 /// CurvatureParams from the options above plus --threads (validated: bad values are UsageError).

@@ -2,6 +2,7 @@
 // curvature on small inputs, output protection, the exact per-point output format.
 #include "test_cli_util.h"
 
+#include "crest/curvature.h"
 #include "crest/io.h"
 #include "crest/render.h"
 
@@ -9,6 +10,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <vector>
 
 namespace {
 
@@ -57,7 +59,7 @@ TEST(CliHelp, EverySubcommandHasHelpWithOptionsDefaultsAndExample) {
   }
   const auto k = runCrest("curvature --help");
   for (const char* o : {"x y z nx ny nz k_max k_min tmax_x tmax_y tmax_z tmin_x tmin_y tmin_z e_max e_min",
-                        "--knn", "--radius", "--degree", "--robust", "--method", "--threads"})
+                        "--knn", "--radius", "--degree", "--robust", "--method", "--extremality", "--threads"})
     EXPECT_NE(k.out.find(o), std::string::npos) << o;
 }
 
@@ -73,6 +75,8 @@ TEST(CliUsage, BadOptionsAndValuesSayWhatWasExpected) {
       {"curvature " + in + " -o x.ply -k 1", "--knn: expected an integer in [3,"},
       {"curvature " + in + " -o x.ply --robust cauchy", "--robust: expected none, huber, tukey or welsch, got 'cauchy'"},
       {"curvature " + in + " -o x.ply --method magic", "--method: expected jet, tensor or focal"},
+      {"curvature " + in + " -o x.ply --extremality maybe", "--extremality: expected off, on or auto, got 'maybe'"},
+      {"extract " + in + " -o x.ply --extremality ON", "--extremality: expected off, on or auto, got 'ON'"},
       {"curvature " + in + " -o x.ply --degree 7", "--degree: expected an integer in [2, 4]"},
       {"curvature " + in + " -o x.ply -k 10 --radius 0.1", "-k and --radius exclude each other"},
       {"curvature " + in + " -o x.ply --radius -1", "--radius: expected a number"},
@@ -240,6 +244,66 @@ TEST_P(CliCurvatureMethod, ExactPropertyNamesIndexAlignedNaNForFailures) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, CliCurvatureMethod, ::testing::Values("jet", "tensor", "focal"));
+
+// --extremality off|on|auto only picks CurvatureParams::extremality_mode: each run writes what
+// computeCurvature writes with that mode (bit for bit: the ascii floats round-trip). On a noisy
+// 3k ellipsoid the default (auto) replaces the jets' e at most points, off keeps it; on a clean
+// one auto keeps it and on replaces it; k is the same in every mode.
+TEST(CliCurvature, ExtremalityModeIsComputeCurvaturesMode) {
+  struct Run {
+    const char* surface;
+    double noise;
+    const char* flag;  // "" = default
+    crest::ExtremalityMode mode;
+  };
+  const Run runs[] = {{"ellipsoid", 0.2, "", crest::ExtremalityMode::Auto},
+                      {"ellipsoid", 0.2, "off", crest::ExtremalityMode::Off},
+                      {"ellipsoid", 0.0, "auto", crest::ExtremalityMode::Auto},
+                      {"ellipsoid", 0.0, "on", crest::ExtremalityMode::On}};
+  std::vector<AsciiPly> plys;
+  for (const Run& run : runs) {
+    const std::string tag = std::string(run.noise > 0 ? "noisy" : "clean") + "_" + (*run.flag ? run.flag : "default");
+    const std::string in = tmpPath("extremality_in_" + tag + ".xyz"), out = tmpPath("extremality_out_" + tag + ".ply");
+    ASSERT_EQ(runCrest(std::string("generate --surface ") + run.surface + " --count 3000 --seed 5 --noise " +
+                       std::to_string(run.noise) + " --fields points -q -o " + in)
+                  .code,
+              0);
+    const auto r = runCrest("curvature " + in + " -o " + out + " --ascii -q" +
+                            (*run.flag ? std::string(" --extremality ") + run.flag : std::string()));
+    ASSERT_EQ(r.code, 0) << tag << ": " << r.err;
+    plys.push_back(readAsciiPly(out));
+    const AsciiPly& p = plys.back();
+    ASSERT_EQ(p.rows.size(), 3000u) << tag;
+    ASSERT_EQ(p.names[14], "e_max");
+    const crest::SurfaceData s = crest::readSurface(in);
+    crest::CurvatureInput ci;
+    ci.points = &s.points;
+    crest::CurvatureParams cp;
+    cp.extremality_mode = run.mode;
+    const crest::CurvatureResult lib = crest::computeCurvature(ci, cp);
+    int valid = 0;
+    for (int i = 0; i < 3000; ++i) {
+      if (lib.field.quality[i] != 0) continue;
+      ++valid;
+      ASSERT_EQ(static_cast<float>(p.rows[i][6]), lib.field.k_max[i]) << tag << " row " << i;
+      ASSERT_EQ(static_cast<float>(p.rows[i][14]), lib.field.e_max[i]) << tag << " row " << i;
+      ASSERT_EQ(static_cast<float>(p.rows[i][15]), lib.field.e_min[i]) << tag << " row " << i;
+    }
+    EXPECT_GE(valid, 2900) << tag;
+  }
+  // Rows: 0 noisy auto, 1 noisy off, 2 clean auto, 3 clean on.
+  const auto differ = [&](int a, int b, int col) {
+    int n = 0;
+    for (std::size_t i = 0; i < 3000; ++i)
+      if (!std::isnan(plys[a].rows[i][col]) && plys[a].rows[i][col] != plys[b].rows[i][col]) ++n;
+    return n;
+  };
+  EXPECT_GE(differ(0, 1, 14), 2000) << "auto on a noisy cloud replaces the jets' e_max";
+  EXPECT_GE(differ(2, 3, 14), 2000) << "on replaces the jets' e_max on a clean cloud too";
+  EXPECT_EQ(differ(0, 1, 6), 0) << "k_max does not depend on the mode";
+  EXPECT_EQ(differ(2, 3, 6), 0) << "k_max does not depend on the mode";
+  EXPECT_EQ(differ(2, 3, 7), 0) << "k_min does not depend on the mode";
+}
 
 // A .pcd output names the normals as PCL does (normal_x normal_y normal_z), every other field as
 // in PLY, and crest reads the normals back from it.

@@ -6,6 +6,7 @@
 
 #include <crest/analytic_surface.h>
 #include <crest/curvature.h>
+#include <crest/curvature_estimation.h>
 #include <crest/extremality.h>
 #include <crest/neighbor_graph.h>
 
@@ -15,6 +16,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <limits>
 #include <stdexcept>
 
@@ -257,6 +259,53 @@ TEST(ExtremalityPipeline, SlightNoiseKeepsJetExtremalities) {
   std::printf("ellipsoid noise 0.02: cloud noise ratio %.4f\n", ratio);
   EXPECT_TRUE(crest::isNoisyCloud(r.field, r.graph, crest::JetParams{}.auto_noise_threshold));
   EXPECT_FALSE(crest::isNoisyCloud(r.field, r.graph, crest::ExtremalityParams{}.auto_noise_threshold));
+}
+
+// The PCL jet class runs the same post-pass as computeCurvature in every mode
+// (setExtremalityMode, default Auto): on a noisy 3k ellipsoid Off and Auto each equal
+// computeCurvature with that mode bit for bit, and Auto moves e (the cloud is noisy) but not k.
+TEST(ExtremalityPipeline, PclClassModeMatchesComputeCurvature) {
+  const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.02, 3000);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (int i = 0; i < s.points.cols(); ++i)
+    cloud->push_back(pcl::PointXYZ(s.points(0, i), s.points(1, i), s.points(2, i)));
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  std::vector<pcl::PointCloud<crest::PointCurvature>> outs;
+  for (crest::ExtremalityMode m : {crest::ExtremalityMode::Off, crest::ExtremalityMode::Auto}) {
+    crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+    EXPECT_EQ(est.getExtremalityMode(), crest::ExtremalityMode::Auto);
+    est.setInputCloud(cloud);
+    est.setKSearch(20);
+    est.setExtremalityMode(m);
+    EXPECT_EQ(est.getExtremalityMode(), m);
+    outs.emplace_back();
+    est.compute(outs.back());
+    crest::CurvatureParams p;
+    p.extremality_mode = m;
+    const crest::CurvatureResult r = crest::computeCurvature(in, p);
+    const auto& out = outs.back();
+    ASSERT_EQ(out.size(), 3000u);
+    int valid = 0;
+    for (int i = 0; i < 3000; ++i) {
+      ASSERT_EQ(out[i].quality, r.field.quality[i]) << toString(m) << " " << i;
+      if (out[i].quality != 0) continue;
+      ++valid;
+      ASSERT_EQ(out[i].k_max, r.field.k_max[i]) << toString(m) << " " << i;
+      ASSERT_EQ(out[i].k_min, r.field.k_min[i]) << toString(m) << " " << i;
+      ASSERT_EQ(out[i].e_max, r.field.e_max[i]) << toString(m) << " " << i;
+      ASSERT_EQ(out[i].e_min, r.field.e_min[i]) << toString(m) << " " << i;
+    }
+    EXPECT_GE(valid, 2900) << toString(m);
+  }
+  int e_moved = 0, k_moved = 0;
+  for (int i = 0; i < 3000; ++i) {
+    if (outs[0][i].quality != 0) continue;
+    e_moved += outs[0][i].e_max != outs[1][i].e_max;
+    k_moved += outs[0][i].k_max != outs[1][i].k_max;
+  }
+  EXPECT_EQ(k_moved, 0);
+  EXPECT_GE(e_moved, 2000);  // the gradient e replaces the jets' at most points
 }
 
 }  // namespace

@@ -163,22 +163,28 @@ class JetCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointNT,
 
   void setParams(const JetParams& params) { params_ = params; }
   const JetParams& getParams() const { return params_; }
+  /// The extremality post-pass after the jets (crest/extremality.h), as
+  /// CurvatureParams::extremality_mode: Auto (default) on noisy clouds only, On always, Off the
+  /// jets' own e. Any mode gives what computeCurvature gives with the same mode.
+  void setExtremalityMode(ExtremalityMode mode) { extremality_mode_ = mode; }
+  ExtremalityMode getExtremalityMode() const { return extremality_mode_; }
   /// Fills `output`; throws std::invalid_argument on missing or inconsistent inputs.
   void compute(PointCloudOut& output) {
     params_.validate();
     this->run(output, params_.jet_neighbors,
               [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
                      const NeighborGraph* wide) {
-                // computeCurvature's default extremality post-pass (crest/extremality.h), so the
-                // facade stays bit for bit the pipeline on noisy clouds too.
+                // computeCurvature's extremality post-pass (crest/extremality.h), so the facade
+                // stays bit for bit the pipeline on noisy clouds too, in every mode.
                 CurvatureField f = estimateJetCurvature(p, g, n, params_, this->threads_, {}, wide);
-                applyExtremalityPostPass(p, g, f, ExtremalityMode::Auto, true, {}, this->threads_);
+                applyExtremalityPostPass(p, g, f, extremality_mode_, true, {}, this->threads_);
                 return f;
               });
   }
 
  private:
   JetParams params_;
+  ExtremalityMode extremality_mode_ = ExtremalityMode::Auto;
 };
 
 }  // namespace crest
