@@ -429,13 +429,24 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     throw std::invalid_argument("estimateJetCurvature: jet_graph size does not match the points");
   if (normal_guess.cols() != n)
     throw std::invalid_argument("estimateJetCurvature: normal_guess size does not match the points");
+  // Allocated, not filled: the first pass visits every point once (order is a permutation of
+  // 0..n-1) and writes every entry of it (storeFit or invalidate; eta and spacing on both
+  // branches). CurvatureField::resize's NaN fill (~64 MB at 1M points) ran in one thread and
+  // took every page fault there; now the pass's threads touch the pages first, in parallel.
   CurvatureField field;
-  field.resize(n, EstimateQuality::FitFailed);
+  field.normal.resize(3, n);
+  field.t_max.resize(3, n);
+  field.t_min.resize(3, n);
+  for (Eigen::VectorXf* v : {&field.k_max, &field.k_min, &field.e_max, &field.e_min, &field.residual,
+                             &field.sigma_k_max, &field.sigma_k_min})
+    v->resize(n);
+  field.quality.resize(n);
   if (progress) progress("curvature", 0.0);
   // Stage 1: a robust jet of the requested degree per point on its jet_neighbors nearest samples.
   // Its residual, in units of the local sample spacing, says how noisy the neighbourhood is.
-  std::vector<float> eta(n, std::numeric_limits<float>::quiet_NaN());
-  std::vector<float> spacing(n, std::numeric_limits<float>::quiet_NaN());
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::unique_ptr<float[]> eta(new float[n]);      // NaN where the first jet failed
+  std::unique_ptr<float[]> spacing(new float[n]);  // written by the first pass like the field
   // The graph's visit order when it has one (computeCurvature's graph: the Morton order it
   // searched in), else computed here: any order gives the same bits, only the speed differs.
   const std::vector<int> own_order = graph.visit_order.size() == std::size_t(n) ? std::vector<int>() : mortonOrder(points);
@@ -445,6 +456,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     const EstimateQuality q = f.load(i, params.jet_neighbors, params);
     if (q != EstimateQuality::Ok) {
       field.invalidate(i, q);
+      spacing[i] = eta[i] = nan;
       return;
     }
     const JetCore jc = f.fitPrefix(f.samples, params, false);
@@ -454,6 +466,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       const double sp = jc.h * std::sqrt(M_PI / f.samples);
       spacing[i] = static_cast<float>(sp);
       eta[i] = static_cast<float>(jc.fit.scale * jc.h / sp);
+    } else {
+      spacing[i] = eta[i] = nan;
     }
   });
   if (!params.adaptive_scale) return field;

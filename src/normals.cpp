@@ -24,16 +24,22 @@ NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGr
                                 int min_neighbors, int threads) {
   const int n = static_cast<int>(points.cols());
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  // Allocated, not filled: the loop below visits every point once and writes all three entries
+  // (NaN / 0 where there is no normal), so the pages are first touched by the loop's threads in
+  // parallel instead of by a serial fill.
   NormalResult r;
-  r.normals.setConstant(3, n, nan);
-  r.surface_variation.setConstant(n, nan);
-  r.valid.assign(n, 0);
+  r.normals.resize(3, n);
+  r.surface_variation.resize(n);
+  r.valid.resize(n);
   // The graph's visit order (Morton order of a kNN build): neighbours of consecutive points share
   // cache lines on a randomly ordered cloud; each point's result depends on that point only, so
   // no bit changes.
 #pragma omp parallel for schedule(dynamic, 256) num_threads(detail::resolveThreads(threads))
   for (int pos = 0; pos < n; ++pos) {
     const int i = graph.visit(pos);
+    r.normals.col(i).setConstant(nan);
+    r.surface_variation[i] = nan;
+    r.valid[i] = 0;
     if (graph.degree(i) < min_neighbors || !points.col(i).allFinite()) continue;
     // Centred in double around p itself: float covariances of far-from-origin scans lose digits.
     const Eigen::Vector3d p = points.col(i).cast<double>();
