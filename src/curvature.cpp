@@ -117,10 +117,7 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
   res.field = detail::scatterField(sres.field, v, threads);
   if (params.keep_graph) {
     res.normals = restored(sres.normals, v, threads);
-    // Rows and distances kept, so rows stay sorted by distance; the Morton order becomes the
-    // graph's visit order.
-    res.graph = detail::relabelGraph(sres.graph, detail::inverted(v), threads);
-    res.graph.visit_order = v.order;
+    res.graph = detail::graphInInputNumbering(sres.graph, v, threads);
   } else {
     res.graph = NeighborGraph{};
   }

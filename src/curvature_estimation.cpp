@@ -103,10 +103,7 @@ FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& esti
   } else if (v.identity) {
     res.graph = std::make_shared<const NeighborGraph>(std::move(built));
   } else {
-    // Rows and distances kept; the Morton order becomes the graph's visit order (as computeCurvature).
-    NeighborGraph g = relabelGraph(built, inverted(v), threads);
-    g.visit_order = v.order;
-    res.graph = std::make_shared<const NeighborGraph>(std::move(g));
+    res.graph = std::make_shared<const NeighborGraph>(graphInInputNumbering(built, v, threads));
   }
   return res;
 }

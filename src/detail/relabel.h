@@ -132,6 +132,15 @@ inline NeighborGraph relabelGraph(const NeighborGraph& graph, const VisitOrder& 
   return g;
 }
 
+/// A graph built on the relabelled problem (graph labels = positions of v) back in input
+/// numbering: rows and distances kept, so rows stay sorted by distance, and v's order becomes
+/// the graph's visit order (the order it was searched in, which later stages reuse).
+inline NeighborGraph graphInInputNumbering(const NeighborGraph& relabelled, const VisitOrder& v, int threads) {
+  NeighborGraph g = relabelGraph(relabelled, inverted(v), threads);
+  g.visit_order = v.order;
+  return g;
+}
+
 /// The edges of graph.missingReverse() (j -> i for every edge i -> j whose mirror is not in row
 /// j, found the same way: i among j's neighbours at the same squared distance), found in
 /// parallel over row blocks; each row's edges in increasing i. Unlike missingReverse() no serial
