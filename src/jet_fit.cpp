@@ -1,5 +1,6 @@
 #include <crest/jet_fit.h>
 
+#include "detail/field_storage.h"
 #include "detail/focal_kernels.h"  // medianNoiseRatio
 #include "detail/jet_kernel.h"
 
@@ -434,13 +435,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // branches). CurvatureField::resize's NaN fill (~64 MB at 1M points) ran in one thread and
   // took every page fault there; now the pass's threads touch the pages first, in parallel.
   CurvatureField field;
-  field.normal.resize(3, n);
-  field.t_max.resize(3, n);
-  field.t_min.resize(3, n);
-  for (Eigen::VectorXf* v : {&field.k_max, &field.k_min, &field.e_max, &field.e_min, &field.residual,
-                             &field.sigma_k_max, &field.sigma_k_min})
-    v->resize(n);
-  field.quality.resize(n);
+  detail::allocateField(field, n);
   if (progress) progress("curvature", 0.0);
   // Stage 1: a robust jet of the requested degree per point on its jet_neighbors nearest samples.
   // Its residual, in units of the local sample spacing, says how noisy the neighbourhood is.
