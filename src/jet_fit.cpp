@@ -59,6 +59,7 @@ JetParams::NoisyScale noisyScaleFromString(const char* name) {
 void JetParams::validate() const {
   if (degree < 2 || degree > 4) throw std::invalid_argument("JetParams.degree must be 2, 3 or 4");
   if (max_iterations < 0) throw std::invalid_argument("JetParams.max_iterations must be >= 0");
+  if (!(refit_tilt >= 0.0)) throw std::invalid_argument("JetParams.refit_tilt must be >= 0");
   if (!(tolerance > 0.0)) throw std::invalid_argument("JetParams.tolerance must be > 0");
   if (!(scale_floor >= 0.0)) throw std::invalid_argument("JetParams.scale_floor must be >= 0");
   if (jet_neighbors < 0) throw std::invalid_argument("JetParams.jet_neighbors must be >= 0");

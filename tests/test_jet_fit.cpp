@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstring>
 #include <random>
+#include <vector>
 
 namespace {
 
@@ -84,6 +85,44 @@ TEST(JetFit, ExactMongePatchSignsAndValues) {
     EXPECT_NEAR(sx * f.e_max, s.e1, tol_e) << "degree " << deg;
     EXPECT_NEAR(sy * f.e_min, s.e2, tol_e) << "degree " << deg;
   }
+}
+
+// JetParams::refit_tilt: the refit in the frame of the fitted normal is skipped only where that
+// normal is within refit_tilt of the guess. A guess 0.1 off (tilt 0.1 > 0.003) is refitted: the
+// same bits as refit_tilt = 0 (always refit). A guess 0.001 off is not refitted, and the fit in
+// the guess frame is as exact as the refitted one on the exact quartic patch.
+TEST(JetFit, RefitSkippedOnlyWhereTheNormalBarelyMoved) {
+  const Patch s;
+  crest::JetParams skip, always;
+  always.refit_tilt = 0.0;
+  ASSERT_EQ(skip.refit_tilt, 0.003);
+  const Sampled smp = samplePatch(s, 60, 0.15, 0.0, 0.0, 7u);
+  auto bits = [](const crest::JetFit& f) {
+    const float v[] = {f.k_max, f.k_min, f.e_max, f.e_min, f.normal.x(), f.normal.y(), f.normal.z(), f.t_max.x(), f.residual};
+    return std::vector<float>(v, v + 9);
+  };
+  const Eigen::Vector3f far = (smp.n + 0.1f * smp.R.col(0).cast<float>()).normalized();
+  const crest::JetFit a = crest::fitJet(smp.p, smp.nbrs, far, skip), b = crest::fitJet(smp.p, smp.nbrs, far, always);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(bits(a), bits(b));
+  const Eigen::Vector3f near = (smp.n + 0.001f * smp.R.col(0).cast<float>()).normalized();
+  const crest::JetFit c = crest::fitJet(smp.p, smp.nbrs, near, skip), d = crest::fitJet(smp.p, smp.nbrs, near, always);
+  ASSERT_TRUE(c.ok() && d.ok());
+  EXPECT_NE(bits(c), bits(d));  // not refitted: another frame, other rounding
+  for (const crest::JetFit* f : {&c, &d}) {
+    EXPECT_NEAR(f->k_max, s.k1, 2e-4);
+    EXPECT_NEAR(f->k_min, s.k2, 2e-4);
+    EXPECT_LT(angleDeg(f->normal, smp.R.col(2)), 0.05);
+    EXPECT_NEAR(std::abs(f->e_max), s.e1, 0.01);
+    EXPECT_NEAR(std::abs(f->e_min), s.e2, 0.01);
+  }
+  EXPECT_NEAR(c.k_max, d.k_max, 1e-5);
+  EXPECT_NEAR(c.k_min, d.k_min, 1e-5);
+  EXPECT_NEAR(c.e_max, d.e_max, 1e-4);
+  EXPECT_NEAR(c.e_min, d.e_min, 1e-4);
+  crest::JetParams bad;
+  bad.refit_tilt = -1.0;
+  EXPECT_THROW(bad.validate(), std::invalid_argument);
 }
 
 TEST(JetFit, SphereIsConvexPositiveWithOutwardNormal) {

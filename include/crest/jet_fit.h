@@ -52,6 +52,13 @@ struct JetParams {
   double robust_constant = 0.0;
   /// IRLS iterations per frame at most (the first solve is plain least squares).
   int max_iterations = 8;
+  /// The jet is refitted once in the frame of its fitted normal unless that normal is within
+  /// refit_tilt of the guess (|grad| of the fitted height, i.e. the tangent of the angle; 0.003 is
+  /// 0.17 degrees): there the refit moves the fields by ~2e-7 (k) and ~1e-5 (|e|) relative L2
+  /// (20k clean Monge patch) and cost 40 % of the jet stage. At 0.01 / 0.02 the clean Monge crest
+  /// lines lost precision (tests/test_crest_lines_accuracy P 0.948 -> 0.914 / 0.890; 0.967 at
+  /// 0.003). 0 = always refit.
+  double refit_tilt = 0.003;
   /// IRLS stops when no coefficient changes by more than tolerance (scaled units, so this is
   /// relative to the neighbourhood radius).
   double tolerance = 1e-4;

@@ -260,7 +260,8 @@ struct PivotedLdlt {
 /// sum_i w_i x_i^a y_i^b (a + b <= 8), accumulated as one contiguous vector per sample; the
 /// lower triangle (all that LDLT reads) is filled from them.
 template <int M>
-inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool want_cov, bool want_cov2) {
+inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool want_cov, bool want_cov2,
+                            double cov2_tilt) {
   using Mat = Eigen::Matrix<double, M, M>;
   using Vec = Eigen::Matrix<double, M, 1>;
   constexpr int degree = M == 6 ? 2 : M == 10 ? 3 : 4;
@@ -360,19 +361,20 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   const double dmin = D.minCoeff(), dmax = D.maxCoeff();
   f.condition = dmin > 0.0 ? std::sqrt(dmax / dmin) : INFINITY;
   if (want_cov) f.cov = ldlt.inverse();
-  if (want_cov2)
-    f.cov2 = ldlt.inverseBlock3(3);
+  if (want_cov2 || f.c[1] * f.c[1] + f.c[2] * f.c[2] < cov2_tilt * cov2_tilt) f.cov2 = ldlt.inverseBlock3(3);
   f.ok = true;
   return f;
 }
 
 /// irlsFitFixed for m = 6, 10 or 15 coefficients (degree 2, 3, 4).
-/// want_cov2: fill PolyFit::cov2 (3 forward substitutions with the factorisation at hand).
-inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov, bool want_cov2 = false) {
+/// want_cov2: fill PolyFit::cov2 (3 forward substitutions with the factorisation at hand); also
+/// filled when the fitted slope |(c1, c2)| is below cov2_tilt (a fit that will not be refitted).
+inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, bool want_cov, bool want_cov2 = false,
+                       double cov2_tilt = 0.0) {
   switch (m) {
-    case 6: return irlsFitFixed<6>(ws, n, prm, want_cov, want_cov2);
-    case 10: return irlsFitFixed<10>(ws, n, prm, want_cov, want_cov2);
-    case 15: return irlsFitFixed<15>(ws, n, prm, want_cov, want_cov2);
+    case 6: return irlsFitFixed<6>(ws, n, prm, want_cov, want_cov2, cov2_tilt);
+    case 10: return irlsFitFixed<10>(ws, n, prm, want_cov, want_cov2, cov2_tilt);
+    case 15: return irlsFitFixed<15>(ws, n, prm, want_cov, want_cov2, cov2_tilt);
   }
   return PolyFit{};
 }
@@ -526,18 +528,24 @@ inline JetCore fitJetCoreAtDegree(JetWorkspace& ws, int n, const Eigen::Vector3d
   Eigen::Vector3d u, v, nn = n0;
   tangentFrame(nn, u, v);
   buildRows(ws, n, degree, u, v, nn, 1.0 / h);
-  PolyFit f = irlsFit(ws, n, m, prm, false);
+  // The refit below is skipped where the fitted normal is within prm.refit_tilt of the guess
+  // (the frame is then already that of the fitted normal, up to the tilt): this fit is the
+  // result, so it brings its own cov2. want_cov (the full inverse) always refits.
+  const double skip_tilt = want_cov ? 0.0 : prm.refit_tilt;
+  PolyFit f = irlsFit(ws, n, m, prm, false, false, skip_tilt);
   if (!f.ok) return jc;
-  // Refit once in the frame of the fitted normal (less tilt, better-posed height function),
-  // warm-started from the weights found so far.
-  const Eigen::Vector3d nl(-f.c[1], -f.c[2], 1.0);
-  nn = (nl.x() * u + nl.y() * v + nl.z() * nn).normalized();
-  tangentFrame(nn, u, v);
-  buildRows(ws, n, degree, u, v, nn, 1.0 / h);
-  // Keep excluded samples excluded, but give the others a fresh chance: the frame changed.
-  for (int i = 0; i < n; ++i) ws.w[i] = w_start[i] > 0.0 ? std::max(ws.w[i], 1e-3) : 0.0;
-  f = irlsFit(ws, n, m, prm, want_cov, true);
-  if (!f.ok) return jc;
+  if (!(f.c[1] * f.c[1] + f.c[2] * f.c[2] < skip_tilt * skip_tilt)) {
+    // Refit once in the frame of the fitted normal (less tilt, better-posed height function),
+    // warm-started from the weights found so far.
+    const Eigen::Vector3d nl(-f.c[1], -f.c[2], 1.0);
+    nn = (nl.x() * u + nl.y() * v + nl.z() * nn).normalized();
+    tangentFrame(nn, u, v);
+    buildRows(ws, n, degree, u, v, nn, 1.0 / h);
+    // Keep excluded samples excluded, but give the others a fresh chance: the frame changed.
+    for (int i = 0; i < n; ++i) ws.w[i] = w_start[i] > 0.0 ? std::max(ws.w[i], 1e-3) : 0.0;
+    f = irlsFit(ws, n, m, prm, want_cov, true);
+    if (!f.ok) return jc;
+  }
   jc.fit = f;
   jc.degree = degree;
   jc.h = h;
