@@ -7,8 +7,14 @@
 #include "detail/relabel.h"
 #include "detail/threads.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <utility>
+
+#include <omp.h>
 
 namespace crest::detail {
 
@@ -44,6 +50,22 @@ Eigen::Matrix3Xf filledNormals(const Eigen::Matrix3Xf& points, const NeighborGra
     out.col(i) = side >= 0.0f ? pca.col(i) : Eigen::Vector3f(-pca.col(i));
   }
   return out;
+}
+
+// copyPoint must move every field: a member added to CurvatureField has to be added there.
+static_assert(sizeof(CurvatureField) == 3 * sizeof(Eigen::Matrix3Xf) + 7 * sizeof(Eigen::VectorXf) +
+                                            sizeof(std::vector<std::uint8_t>),
+              "copyPoint does not know every CurvatureField member");
+
+// Point i of `from` written into `to` (same size).
+void copyPoint(const CurvatureField& from, int i, CurvatureField& to) {
+  to.normal.col(i) = from.normal.col(i);
+  to.t_max.col(i) = from.t_max.col(i);
+  to.t_min.col(i) = from.t_min.col(i);
+  for (auto m : {&CurvatureField::k_max, &CurvatureField::k_min, &CurvatureField::e_max, &CurvatureField::e_min,
+                 &CurvatureField::residual, &CurvatureField::sigma_k_max, &CurvatureField::sigma_k_min})
+    (to.*m)[i] = (from.*m)[i];
+  to.quality[i] = from.quality[i];
 }
 
 }  // namespace
@@ -95,8 +117,15 @@ FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& esti
   }
   const Eigen::Matrix3Xf& normals = guesses.cols() == n ? guesses : v.identity ? *problem.normals : sorted_normals;
 
+  // setIndices: the subset in the labels the stages run in.
+  std::vector<int> only;
+  if (problem.subset) {
+    only.reserve(problem.subset->size());
+    for (const int i : *problem.subset) only.push_back(v.identity ? i : v.inverse[i]);
+  }
   FacadeResult res;
-  CurvatureField field = estimator(points, *graph, normals, wide.size() == n ? &wide : nullptr);
+  CurvatureField field =
+      estimator(points, *graph, normals, wide.size() == n ? &wide : nullptr, problem.subset ? &only : nullptr);
   res.field = v.identity ? std::move(field) : scatterField(field, v, threads);
   if (problem.graph) {
     res.graph = problem.graph;  // already in input order
@@ -106,6 +135,102 @@ FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& esti
     res.graph = std::make_shared<const NeighborGraph>(graphInInputNumbering(built, v, threads));
   }
   return res;
+}
+
+CurvatureField estimateJetsWithPostPass(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                        const Eigen::Matrix3Xf& normals, const NeighborGraph* wide,
+                                        const std::vector<int>* only, const JetParams& params, ExtremalityMode mode,
+                                        int threads) {
+  const ExtremalityParams ep;  // the pipeline's (CurvatureParams::extremality defaults)
+  if (!only) {
+    CurvatureField f = estimateJetCurvature(points, graph, normals, params, threads, {}, wide);
+    applyExtremalityPostPass(points, graph, f, mode, true, ep, threads);
+    return f;
+  }
+  CurvatureField f;
+  if (mode != ExtremalityMode::On) {
+    f = estimateJetCurvature(points, graph, normals, params, threads, {}, wide, only);
+    // Auto decides on the subset's jets (the whole cloud's are not computed).
+    if (mode == ExtremalityMode::Off || !isNoisyCloud(f, graph, ep.auto_noise_threshold)) return f;
+  }
+  // The post-pass reads the final k of every point of the subset's rings: fit those too (Auto:
+  // only those not fitted yet, the subset's jets are final), then run it (the decision is taken).
+  const std::vector<int> rings = extremalityRings(points, graph, *only, ep, threads);
+  if (mode == ExtremalityMode::On) {
+    f = estimateJetCurvature(points, graph, normals, params, threads, {}, wide, &rings);
+  } else {
+    std::vector<char> done(points.cols(), 0);
+    for (const int i : *only) done[i] = 1;
+    std::vector<int> rest;
+    for (const int i : rings)
+      if (!done[i]) rest.push_back(i);
+    CurvatureField g = estimateJetCurvature(points, graph, normals, params, threads, {}, wide, &rest);
+    for (const int i : *only) copyPoint(f, i, g);
+    f = std::move(g);
+  }
+  applyExtremalityPostPass(points, graph, f, ExtremalityMode::On, true, ep, threads);
+  return f;
+}
+
+std::vector<int> extremalityRings(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                  const std::vector<int>& only, const ExtremalityParams& params, int threads) {
+  const int n = static_cast<int>(points.cols());
+  // estimateExtremalities' local spacing: the mean nearest-neighbour distance over a point and
+  // its graph neighbours, in the same float / double steps; the radius gets a hair of margin
+  // (a superset costs a few jets, never a bit of the result).
+  std::vector<float> nn(n, std::numeric_limits<float>::quiet_NaN());
+  for (int i = 0; i < n; ++i)
+    if (graph.degree(i) > 0) nn[i] = std::sqrt(graph.sqDistBegin(i)[0]);
+  const int nt = resolveThreads(threads);
+  const int m = static_cast<int>(only.size());
+  std::vector<std::vector<char>> found(nt);  // per thread: in some ring
+#pragma omp parallel num_threads(nt)
+  {
+    std::vector<unsigned> stamp(n, 0);
+    unsigned gen = 0;
+    std::vector<int> frontier, next;
+    std::vector<char>& mine = found[omp_get_thread_num()];
+    mine.assign(n, 0);
+#pragma omp for schedule(dynamic, 256)
+    for (int t = 0; t < m; ++t) {
+      const int i = only[t];
+      double sp = 0.0;
+      int cnt = 0;
+      if (std::isfinite(nn[i])) sp += nn[i], ++cnt;
+      for (const int* j = graph.begin(i); j != graph.end(i); ++j)
+        if (std::isfinite(nn[*j])) sp += nn[*j], ++cnt;
+      if (cnt == 0 || !points.col(i).allFinite()) continue;
+      const double R = params.radius_factor * sp / cnt * (1.0 + 1e-6);
+      const Eigen::Vector3d p = points.col(i).cast<double>();
+      if (++gen == 0) {
+        std::fill(stamp.begin(), stamp.end(), 0u);
+        gen = 1;
+      }
+      stamp[i] = gen;
+      frontier.assign(1, i);
+      while (!frontier.empty()) {
+        next.clear();
+        for (const int u : frontier)
+          for (const int* jp = graph.begin(u); jp != graph.end(u); ++jp) {
+            const int j = *jp;
+            if (stamp[j] == gen) continue;
+            stamp[j] = gen;
+            if (!((points.col(j).cast<double>() - p).squaredNorm() <= R * R)) continue;
+            next.push_back(j);
+            mine[j] = 1;
+          }
+        frontier.swap(next);
+      }
+    }
+  }
+  std::vector<char> in(n, 0);
+  for (const int i : only) in[i] = 1;
+  std::vector<int> out;
+  for (int i = 0; i < n; ++i) {
+    for (const auto& mine : found) in[i] |= mine.empty() ? 0 : mine[i];
+    if (in[i]) out.push_back(i);
+  }
+  return out;
 }
 
 }  // namespace crest::detail

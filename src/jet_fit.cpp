@@ -384,7 +384,7 @@ void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, 
                   const NeighborGraph* near, int threads,
                   const std::vector<int>& order, const ProgressCallback& progress, double f0, double f1,
                   Body&& body) {
-  const int n = static_cast<int>(pts.cols());
+  const int n = static_cast<int>(order.size());  // the points visited (all, or a subset's)
   const int nt = detail::resolveThreads(threads);
   const int chunk = 1024;
   const int nchunks = (n + chunk - 1) / chunk;
@@ -423,7 +423,8 @@ void forEachPoint(const Eigen::Matrix3Xf& pts, const Eigen::Matrix3Xf& normals, 
 
 CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                     const Eigen::Matrix3Xf& normal_guess, const JetParams& params, int threads,
-                                    const ProgressCallback& progress, const NeighborGraph* jet_graph) {
+                                    const ProgressCallback& progress, const NeighborGraph* jet_graph,
+                                    const std::vector<int>* only) {
   params.validate();
   const int n = static_cast<int>(points.cols());
   if (graph.size() != n) throw std::invalid_argument("estimateJetCurvature: graph size does not match the points");
@@ -436,7 +437,27 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // branches). CurvatureField::resize's NaN fill (~64 MB at 1M points) ran in one thread and
   // took every page fault there; now the pass's threads touch the pages first, in parallel.
   CurvatureField field;
-  detail::allocateField(field, n);
+  // `only`: the refits read the first jets of each point's graph neighbours, so the first pass
+  // fits those too (mark 1) and they are invalidated again at the end; the rest stays NaN.
+  std::vector<char> mark;
+  if (only) {
+    field.resize(n);
+    mark.assign(n, 0);
+    for (const int i : *only) {
+      if (i < 0 || i >= n) throw std::invalid_argument("estimateJetCurvature: `only` indexes a missing point");
+      mark[i] = 2;
+    }
+    if (params.adaptive_scale)
+      for (const int i : *only)
+        for (const int* j = graph.begin(i); j != graph.end(i); ++j) mark[*j] = std::max<char>(mark[*j], 1);
+  } else {
+    detail::allocateField(field, n);
+  }
+  auto finish = [&]() -> CurvatureField {
+    for (std::size_t i = 0; i < mark.size(); ++i)
+      if (mark[i] == 1) field.invalidate(static_cast<int>(i), EstimateQuality::FitFailed);
+    return std::move(field);
+  };
   if (progress) progress("curvature", 0.0);
   // Stage 1: a robust jet of the requested degree per point on its jet_neighbors nearest samples.
   // Its residual, in units of the local sample spacing, says how noisy the neighbourhood is.
@@ -446,7 +467,14 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // The graph's visit order when it has one (computeCurvature's graph: the Morton order it
   // searched in), else computed here: any order gives the same bits, only the speed differs.
   const std::vector<int> own_order = graph.visit_order.size() == std::size_t(n) ? std::vector<int>() : mortonOrder(points);
-  const std::vector<int>& order = own_order.empty() ? graph.visit_order : own_order;
+  const std::vector<int>& all_order = own_order.empty() ? graph.visit_order : own_order;
+  std::vector<int> first_order, refit_order;  // `only`: the visit order cut to the marked points
+  for (std::size_t t = 0; t < mark.size(); ++t) {
+    const int i = all_order[t];
+    if (mark[i]) first_order.push_back(i);
+    if (mark[i] == 2) refit_order.push_back(i);
+  }
+  const std::vector<int>& order = only ? first_order : all_order;
   const double f1 = params.adaptive_scale ? 0.5 : 1.0;
   forEachPoint(points, normal_guess, graph, jet_graph, threads, order, progress, 0.0, f1, [&](PointFitter& f, int i) {
     const EstimateQuality q = f.load(i, params.jet_neighbors, params);
@@ -466,7 +494,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       spacing[i] = eta[i] = nan;
     }
   });
-  if (!params.adaptive_scale) return field;
+  if (!params.adaptive_scale) return finish();
   // Which refit: Auto reads the cloud's noise from the first jets (the residual-based switch of
   // the focal and tensor estimators).
   JetParams prm = params;
@@ -487,7 +515,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // Refits overwrite the first jets in place: pass 2 reads field only at the point it writes
   // (the neighbourhood medians read eta / spacing), so no copy of the field is needed.
   CurvatureField& out = field;
-  forEachPoint(points, normal_guess, graph, nullptr, threads, order, progress, f1, 1.0, [&](PointFitter& f, int i) {
+  forEachPoint(points, normal_guess, graph, nullptr, threads, only ? refit_order : order, progress, f1, 1.0,
+               [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
     // Local noise level and spacing: medians over the point and its graph neighbours (an
     // outlier's own residual should not decide for its neighbourhood, nor one lucky fit).
@@ -592,7 +621,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
         out.e_max[i] = static_cast<float>(detail::extremalityAlong(jd, t_max));
     }
   });
-  return field;
+  return finish();
 }
 
 

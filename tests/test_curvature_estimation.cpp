@@ -16,6 +16,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstring>
@@ -387,6 +388,104 @@ TEST(CurvatureEstimation, RadiusSearchMatchesComputeCurvature) {
   EXPECT_EQ(est.getNeighborGraph()->indices, r.graph.indices);
 }
 
+// setIndices estimates the subset only (pcl::Feature's convention: output r belongs to input
+// point idx[r]) and gives each indexed point the whole cloud's numbers to the bit: the graph and
+// normals are the whole cloud's, the jets run at the subset and at what its refits read, and where
+// the extremality post-pass runs, at the union of its rings (detail::extremalityRings).
+pcl::IndicesPtr randomSubset(int n, int m, unsigned seed) {
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  std::mt19937 rng(seed);
+  std::shuffle(all.begin(), all.end(), rng);
+  return pcl::IndicesPtr(new pcl::Indices(all.begin(), all.begin() + m));  // in random order
+}
+
+void expectSubsetOf(const pcl::PointCloud<crest::PointCurvature>& whole, const pcl::Indices& idx,
+                    const pcl::PointCloud<crest::PointCurvature>& sub) {
+  ASSERT_EQ(sub.size(), idx.size());
+  EXPECT_EQ(sub.width, idx.size());
+  EXPECT_EQ(sub.height, 1u);
+  int diff = 0;
+  for (std::size_t r = 0; r < idx.size(); ++r)
+    diff += std::memcmp(&sub[r], &whole[idx[r]], sizeof(crest::PointCurvature)) != 0;
+  EXPECT_EQ(diff, 0) << "of " << idx.size() << " indexed points";
+}
+
+TEST(CurvatureEstimation, IndicesEstimateTheSubsetWithTheWholeCloudsNumbers) {
+  crest::SampleParams sp;
+  sp.count = 6000;
+  sp.seed = 8;
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);  // random order
+  auto cloud = toPcl(s.points);
+  (*cloud)[17].y = std::numeric_limits<float>::quiet_NaN();
+  crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+  est.setInputCloud(cloud);
+  est.setKSearch(20);
+  pcl::PointCloud<crest::PointCurvature> whole, sub;
+  est.compute(whole);
+  const auto graph = est.getNeighborGraph();
+  auto idx = randomSubset(6000, 600, 3);
+  idx->push_back(17);  // a NaN point: flagged, NaN fields
+  est.setIndices(idx);
+  est.compute(sub);
+  expectSubsetOf(whole, *idx, sub);
+  EXPECT_EQ(sub.back().quality, unsigned(crest::EstimateQuality::NonFinitePoint));
+  EXPECT_TRUE(std::isnan(sub.back().k_max));
+  EXPECT_FALSE(sub.is_dense);
+  // Without the Morton reorder, and on the user's graph (its numbering), the same.
+  est.setReorder(false);
+  est.compute(sub);
+  expectSubsetOf(whole, *idx, sub);
+  est.setNeighborGraph(graph);
+  est.compute(sub);
+  expectSubsetOf(whole, *idx, sub);
+  // The extremality post-pass forced on (clean cloud): the jets also run on the subset's rings.
+  est.setNeighborGraph(nullptr);
+  est.setReorder(true);
+  est.setIndices(nullptr);
+  est.setExtremalityMode(crest::ExtremalityMode::On);
+  est.compute(whole);
+  est.setIndices(idx);
+  est.compute(sub);
+  expectSubsetOf(whole, *idx, sub);
+}
+
+// On a noisy cloud Auto runs the post-pass (the subset's jets read noisy too): same bits.
+TEST(CurvatureEstimation, IndicesOnANoisyCloudKeepThePostPass) {
+  crest::SampleParams sp;
+  sp.count = 2000;
+  sp.seed = 5;
+  sp.noise = 0.2;
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+  const auto cloud = toPcl(s.points);
+  crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
+  est.setInputCloud(cloud);
+  est.setKSearch(20);
+  pcl::PointCloud<crest::PointCurvature> whole, off, sub;
+  est.compute(whole);
+  est.setExtremalityMode(crest::ExtremalityMode::Off);
+  est.compute(off);
+  int moved = 0;  // the post-pass ran on the whole cloud
+  for (int i = 0; i < 2000; ++i) moved += whole[i].e_max != off[i].e_max;
+  ASSERT_GE(moved, 1300);
+  // A cap (one spatial tenth of the cloud) and a random tenth, Auto and Off.
+  pcl::IndicesPtr cap(new pcl::Indices);
+  for (int i = 0; i < 2000; ++i)
+    if (s.points(0, i) > 1.05f) cap->push_back(i);
+  ASSERT_GT(cap->size(), 100u);
+  ASSERT_LT(cap->size(), 400u);
+  for (const auto& idx : {cap, randomSubset(2000, 200, 9)}) {
+    est.setIndices(idx);
+    est.setExtremalityMode(crest::ExtremalityMode::Auto);
+    est.compute(sub);
+    expectSubsetOf(whole, *idx, sub);
+    est.setExtremalityMode(crest::ExtremalityMode::Off);
+    est.compute(sub);
+    expectSubsetOf(off, *idx, sub);
+    est.setIndices(nullptr);
+  }
+}
+
 TEST(CurvatureEstimation, MisSetInputsThrowNamingTheProblem) {
   crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
   pcl::PointCloud<crest::PointCurvature> out;
@@ -411,7 +510,11 @@ TEST(CurvatureEstimation, MisSetInputsThrowNamingTheProblem) {
   expectInvalid(compute, "input normals (10)");
   est.setInputNormals(nullptr);
   est.setIndices(pcl::IndicesPtr(new pcl::Indices{1, 300}));
-  expectInvalid(compute, "index 300 out of range (the input cloud has 300 points)");
+  expectInvalid(compute, "CurvatureEstimation: index 300 out of range (the cloud has 300 points)");
+  est.setIndices(pcl::IndicesPtr(new pcl::Indices{4, -1}));
+  expectInvalid(compute, "index -1 out of range");
+  est.setIndices(pcl::IndicesPtr(new pcl::Indices{3, 5, 3}));
+  expectInvalid(compute, "CurvatureEstimation: index 3 given twice (at 0 and 2)");
   est.setIndices(nullptr);
   est.setNeighborGraph(std::make_shared<crest::NeighborGraph>());
   expectInvalid(compute, "neighbour graph has 0 points");
@@ -423,6 +526,12 @@ TEST(CurvatureEstimation, MisSetInputsThrowNamingTheProblem) {
   est.setParams({});
   EXPECT_NO_THROW(est.compute(out));
   EXPECT_EQ(out.size(), 300u);
+  // Empty indices: an empty, dense output (nothing is estimated), no throw.
+  est.setIndices(pcl::IndicesPtr(new pcl::Indices));
+  est.compute(out);
+  EXPECT_EQ(out.size(), 0u);
+  EXPECT_TRUE(out.is_dense);
+  est.setIndices(nullptr);
   // An empty cloud: an empty, dense output (PCL's behaviour), no throw.
   est.setInputCloud(std::make_shared<pcl::PointCloud<pcl::PointXYZ>>());
   est.compute(out);

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <crest/crest_lines.h>
+#include <crest/indices.h>
 #include <crest/neighbor_graph.h>
 #include <crest/point_types.h>
 
@@ -31,9 +32,6 @@ namespace crest {
 CurvatureField toCurvatureField(const pcl::PointCloud<PointCurvature>& cloud);
 
 namespace detail {
-/// Old -> new label of a subset of 0..n-1 (-1: not in it). Throws std::invalid_argument (prefixed
-/// `who`) on an index out of range or given twice.
-std::vector<int> subsetLabels(const pcl::Indices& indices, int n, const char* who);
 /// The graph restricted to the subset: row r is row indices[r] without the neighbours outside
 /// it, relabelled by `labels` (subsetLabels); neighbour order and distances kept.
 NeighborGraph restrictGraph(const NeighborGraph& graph, const pcl::Indices& indices, const std::vector<int>& labels);

@@ -6,7 +6,8 @@
 //                                       // optional: without it crest's own k-d tree (faster)
 //   est.setKSearch(20);                 // or setRadiusSearch(r): exactly one of the two
 //   pcl::PointCloud<crest::PointCurvature> out;
-//   est.compute(out);                   // index-aligned with the input (or with setIndices)
+//   est.compute(out);                   // index-aligned with the input (or with setIndices:
+//                                       // one output point per index, as pcl::Feature)
 //
 // The shared machinery (inputs, indices, neighbour graph, normals, threads, output packing) is
 // CurvatureEstimationBase; each estimator is a thin subclass that runs its functional core on
@@ -19,6 +20,7 @@
 
 #include <crest/curvature_field.h>
 #include <crest/extremality.h>
+#include <crest/indices.h>
 #include <crest/jet_fit.h>
 #include <crest/neighbor_graph.h>
 #include <crest/normals.h>
@@ -54,16 +56,37 @@ struct FacadeProblem {
   bool reorder = true;              ///< run on a Morton-sorted copy unless the graph is the user's
   std::vector<int> morton_order;    ///< mortonOrder(*points) if the caller has it (empty: computed here)
   int threads = 0;
+  /// setIndices: the input labels to estimate (each once); null: every point.
+  const std::vector<int>* subset = nullptr;
 };
 /// One estimator core on points, graph and normal guesses in one labelling; `wide` is null or a
-/// kNN graph FacadeProblem::wide_k wide over the same points.
-using FacadeEstimator = std::function<CurvatureField(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                                     const Eigen::Matrix3Xf& normals, const NeighborGraph* wide)>;
+/// kNN graph FacadeProblem::wide_k wide over the same points; `only` is null (every point) or
+/// the subset in that labelling: the core must give those points the numbers the whole cloud
+/// gives them (the other columns are not read).
+using FacadeEstimator =
+    std::function<CurvatureField(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                 const Eigen::Matrix3Xf& normals, const NeighborGraph* wide, const std::vector<int>* only)>;
 struct FacadeResult {
   CurvatureField field;                        ///< input order
   std::shared_ptr<const NeighborGraph> graph;  ///< input order (visit_order: the Morton order if sorted)
 };
 FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& estimator);
+
+/// JetCurvatureEstimation's core: the jets and computeCurvature's extremality post-pass. With
+/// `only`, the jets are fitted at those points (and at what their refits read); if the post-pass
+/// runs (mode On, or Auto on a subset whose jets read noisy), at the union of their post-pass
+/// rings (extremalityRings) as well, so that the subset gets the whole cloud's numbers.
+CurvatureField estimateJetsWithPostPass(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                        const Eigen::Matrix3Xf& normals, const NeighborGraph* wide,
+                                        const std::vector<int>* only, const JetParams& params, ExtremalityMode mode,
+                                        int threads);
+
+/// The points whose k the extremality post-pass reads when it estimates `only`, `only` included
+/// (estimateExtremalities' ring rule from the graph alone: breadth-first through the graph,
+/// expanding from points within radius_factor x the local spacing; a superset of the rings it
+/// keeps, which also drop invalid, obtuse-normal and over-bent samples). Increasing labels.
+std::vector<int> extremalityRings(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                  const std::vector<int>& only, const ExtremalityParams& params, int threads);
 
 }  // namespace detail
 
@@ -90,10 +113,24 @@ class CurvatureEstimationBase {
   /// (towards the viewpoint if one was set). Where a given normal is NaN or zero (at a finite
   /// point), the PCA normal is used, signed like the given normals of its neighbours.
   void setInputNormals(const PointCloudNConstPtr& normals) { normals_ = normals; }
-  /// Output only these points: one output point per index, in this order (duplicates allowed).
-  /// The neighbourhoods still come from the whole cloud, and (for now) every point is estimated:
-  /// normal orientation and the jets' scale read their neighbours' results, so a small subset
-  /// costs as much as the whole cloud.
+  /// Estimate only these points, as pcl::Feature does: output.size() == indices->size(), output
+  /// point r belongs to input point (*indices)[r] (each index once: a repeated or out-of-range
+  /// index throws; empty indices give an empty output). The whole input cloud stays the search
+  /// surface: the neighbour graph and the normal guesses (PCA + orientation, which propagates
+  /// over the whole cloud) cover every point; the jets are fitted only at the indexed points and
+  /// at what their refits and, where it runs, the extremality post-pass read
+  /// (detail::estimateJetsWithPostPass), so an indexed point gets the same numbers, bit for bit,
+  /// as in a whole-cloud compute() - except that the cloud-level noise switches (JetParams::
+  /// noisy_scale Auto, ExtremalityMode::Auto) read the subset's jets instead of the whole
+  /// cloud's: a subset much cleaner or noisier than the rest (a clean region of a noisy scan) may
+  /// switch differently; set both explicitly to pin them. The tensor and focal estimators still
+  /// estimate every point (their second stages read every neighbour's first-stage result) and
+  /// output the subset. Points that cannot be estimated: NaN fields and a quality code.
+  /// There is no setSearchSurface: the input cloud is the surface.
+  /// Cost: a compact subset saves most of the jets (300k ellipsoid, a 10 % cap: 1.6x faster
+  /// than the whole cloud clean, 3.8x noisy); a sparse one little, since each refit reads its
+  /// 20 neighbours' first jets (a random 10 % needs them at ~88 % of the cloud: 1.06x clean) and
+  /// the post-pass rings of a random subset cover the cloud (noisy: ~ the whole cloud's cost).
   void setIndices(const pcl::IndicesConstPtr& indices) { indices_ = indices; }
   /// Used to build the neighbour graph (k or radius queries for every input point). Without
   /// one, crest's own FLANN k-d tree is used (faster, same neighbourhoods).
@@ -126,8 +163,9 @@ class CurvatureEstimationBase {
  protected:
   /// Validates the inputs (throws std::invalid_argument naming the problem, where PCL's
   /// initCompute logs), packs the cloud, runs `estimator` through detail::runFacade and writes
-  /// the index-aligned output: one point per input point (or per index), header copied, NaN
-  /// fields and a quality code where the estimate is invalid; is_dense iff every point is valid.
+  /// the index-aligned output: one point per input point (or per index, the cloud organized only
+  /// without indices), header copied, NaN fields and a quality code where the estimate is
+  /// invalid; is_dense iff every output point is valid.
   /// `wide_k`: see FacadeProblem (0: none).
   void run(PointCloudOut& output, int wide_k, const detail::FacadeEstimator& estimator);
 
@@ -173,12 +211,11 @@ class JetCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointNT,
     params_.validate();
     this->run(output, params_.jet_neighbors,
               [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
-                     const NeighborGraph* wide) {
+                     const NeighborGraph* wide, const std::vector<int>* only) {
                 // computeCurvature's extremality post-pass (crest/extremality.h), so the facade
                 // stays bit for bit the pipeline on noisy clouds too, in every mode.
-                CurvatureField f = estimateJetCurvature(p, g, n, params_, this->threads_, {}, wide);
-                applyExtremalityPostPass(p, g, f, extremality_mode_, true, {}, this->threads_);
-                return f;
+                return detail::estimateJetsWithPostPass(p, g, n, wide, only, params_, extremality_mode_,
+                                                        this->threads_);
               });
   }
 

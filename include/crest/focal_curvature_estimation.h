@@ -28,7 +28,7 @@ class FocalCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointN
   void compute(PointCloudOut& output) {
     params_.validate();
     this->run(output, 0, [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
-                                const NeighborGraph*) { return estimateFocalCurvature(p, g, n, params_, this->threads_); });
+                                const NeighborGraph*, const std::vector<int>*) { return estimateFocalCurvature(p, g, n, params_, this->threads_); });
   }
 
  private:

@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 
 #include <limits>
+#include <vector>
 
 namespace crest {
 
@@ -226,9 +227,14 @@ JetFit fitJet(const Eigen::Vector3f& p, const Eigen::Ref<const Eigen::Matrix3Xf>
 /// neighbours per point; the first jets then take its rows as they are instead of searching the
 /// rings of `graph` (exact kNN either way, up to ring-search misses; computeCurvature builds one
 /// kNN graph this wide and cuts `graph` from it, which is cheaper than the ring search).
+/// `only` (optional, labels of `points`): estimate these points only, each with the numbers the
+/// whole cloud gives it (the first jets of their graph neighbours are fitted too, for the
+/// refits' local noise median); every other column is NaN with quality FitFailed. The cloud's
+/// noise switch (NoisyScale::Auto) then reads the first jets of these points and their
+/// neighbours instead of the whole cloud's.
 CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                     const Eigen::Matrix3Xf& normal_guess, const JetParams& params = {},
                                     int threads = 0, const ProgressCallback& progress = {},
-                                    const NeighborGraph* jet_graph = nullptr);
+                                    const NeighborGraph* jet_graph = nullptr, const std::vector<int>* only = nullptr);
 
 }  // namespace crest

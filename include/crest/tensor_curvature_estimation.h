@@ -28,7 +28,7 @@ class TensorCurvatureEstimation : public CurvatureEstimationBase<PointInT, Point
   void compute(PointCloudOut& output) {
     params_.validate();
     this->run(output, 0, [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
-                                const NeighborGraph*) { return estimateTensorCurvature(p, g, n, params_, this->threads_); });
+                                const NeighborGraph*, const std::vector<int>*) { return estimateTensorCurvature(p, g, n, params_, this->threads_); });
   }
 
  private:

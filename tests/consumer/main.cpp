@@ -2,7 +2,7 @@
 // grid and checks it, so the installed headers, library and dependencies all resolve; then runs
 // the PCL-style jet estimator (compiled in the library, extern template here) on a sphere, so the
 // library and this translation unit agree on crest::PointCurvature's layout (a mismatch would
-// scramble the fields read back here).
+// scramble the fields read back here), and on a subset (setIndices).
 #include <crest/curvature_estimation.h>
 #include <crest/neighbor_graph.h>
 
@@ -39,6 +39,14 @@ int main() {
   }
   if (good < n * 99 / 100) {
     std::fprintf(stderr, "crest_consumer: %d of %d sphere points with k = 1 and a small sigma_k\n", good, n);
+    return 1;
+  }
+  // setIndices (pcl::Feature's convention): one output point per index, the whole cloud's numbers.
+  est.setIndices(pcl::IndicesPtr(new pcl::Indices{1000, 7}));
+  pcl::PointCloud<crest::PointCurvature> sub;
+  est.compute(sub);
+  if (sub.size() != 2 || sub[0].k_max != out[1000].k_max || sub[1].e_min != out[7].e_min) {
+    std::fprintf(stderr, "crest_consumer: setIndices output differs from the whole-cloud output\n");
     return 1;
   }
   std::printf("crest_consumer: ok (%lld edges; sphere %d / %d points k = 1, sizeof(PointCurvature) %zu)\n",

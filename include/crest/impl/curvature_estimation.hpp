@@ -24,11 +24,12 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
   if (normals_ && static_cast<int>(normals_->size()) != n)
     throw std::invalid_argument(who + "input normals (" + std::to_string(normals_->size()) +
                                 ") do not match the input cloud (" + std::to_string(n) + ")");
-  if (indices_)
-    for (const auto i : *indices_)
-      if (i < 0 || i >= n)
-        throw std::invalid_argument(who + "index " + std::to_string(i) + " out of range (the input cloud has " +
-                                    std::to_string(n) + " points)");
+  // setIndices: each index once and in range (detail::subsetLabels throws naming the index).
+  std::vector<int> subset;
+  if (indices_) {
+    detail::subsetLabels(*indices_, n, "CurvatureEstimation");
+    subset.assign(indices_->begin(), indices_->end());
+  }
   if (graph_ && graph_->size() != n)
     throw std::invalid_argument(who + "the neighbour graph has " + std::to_string(graph_->size()) +
                                 " points, the input cloud " + std::to_string(n));
@@ -55,7 +56,7 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
     }
   }
   CurvatureField field;
-  if (n > 0) {
+  if (n > 0 && !(indices_ && subset.empty())) {
     detail::FacadeProblem prob;
     prob.points = &points;
     prob.normals = normals_ ? &normals : nullptr;
@@ -69,6 +70,7 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
     prob.normal_params.viewpoint = viewpoint_;
     prob.reorder = reorder_;
     prob.threads = threads_;
+    prob.subset = indices_ ? &subset : nullptr;
     detail::FacadeResult res = detail::runFacade(prob, estimator);
     field = std::move(res.field);
     graph_used_ = std::move(res.graph);
