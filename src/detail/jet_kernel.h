@@ -283,8 +283,10 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   ws.tmp.resize(n);
   // Residuals of c and their robust scale f.scale: MAD over the admissible samples (outliers
   // included: that is what makes it robust).
-  auto residualsAndScale = [&](const Vec& cc) {
+  auto residuals = [&](const Vec& cc) {
     for (int i = 0; i < n; ++i) ws.r[i] = ws.z[i] - ws.At.col(i).template head<M>().dot(cc);
+  };
+  auto scaleOfResiduals = [&]() {
     int k = 0;
     for (int i = 0; i < n; ++i)
       if (w0[i] > 0.0) ws.tmp[k++] = std::abs(ws.r[i]);
@@ -296,6 +298,25 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
     // noise estimate.
     const double dof = k > M ? std::sqrt(double(k) / double(k - M)) : 1.0;
     f.scale = 1.4826 * med * dof;
+  };
+  auto residualsAndScale = [&](const Vec& cc) {
+    residuals(cc);
+    scaleOfResiduals();
+  };
+  // Between iterations the scale only enters as max(scale, scale_floor): where the floor decides
+  // (clean data: the MAD is far below it), counting the residuals at most t_floor shows it
+  // without the selection. The MAD is at most the (h+1)-th smallest |r| (h = k / 2; the even-k
+  // mean of two order statistics too), and 1.4826 * med * dof rounds monotonically in med, so
+  // if h + 1 residuals are <= t_floor and 1.4826 * t_floor * dof <= floor, the scale is <= the
+  // floor: the same weights to the bit. Otherwise (or for the final scale) the exact MAD.
+  const double dof_all = admissible > M ? std::sqrt(double(admissible) / double(admissible - M)) : 1.0;
+  const double t_floor = prm.scale_floor / (1.4826 * dof_all);
+  const bool floor_test = prm.scale_floor > 0.0 && 1.4826 * t_floor * dof_all <= prm.scale_floor;
+  auto floorDecides = [&]() {
+    if (!floor_test) return false;
+    int below = 0;
+    for (int i = 0; i < n; ++i) below += w0[i] > 0.0 && std::abs(ws.r[i]) <= t_floor;
+    return below >= admissible / 2 + 1;
   };
   for (int it = 0; it < iters; ++it) {
     mom.setZero();
@@ -312,12 +333,15 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
     c = ldlt.solve(b);
     if (!c.allFinite()) return f;
     f.c = c;
-    residualsAndScale(c);
-    if (prm.robust == RobustLoss::None) break;
+    residuals(c);
     const double converged = it > 0 ? (c - c_old).cwiseAbs().maxCoeff() : INFINITY;
-    if (converged < prm.tolerance) break;
+    if (prm.robust == RobustLoss::None || converged < prm.tolerance || it + 1 == iters) {
+      scaleOfResiduals();  // the fit's scale
+      break;
+    }
     c_old = c;
-    if (it + 1 == iters) break;
+    if (!floorDecides()) scaleOfResiduals();
+    else f.scale = prm.scale_floor;  // only max(scale, floor) is read before the next scale
     const double s = std::max(f.scale, prm.scale_floor) * cst;
     int live = 0;
     // g = A^T (W_new - W) r: with it, the current factorisation predicts the next solution.
