@@ -4,11 +4,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include <crest/indices.h>
 #include <omp.h>
+#include "detail/pipeline_input.h"
 #include "detail/relabel.h"
 #include "detail/threads.h"
 
@@ -84,14 +87,19 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
     for (const auto& t : *in.triangles)
       for (int v : t)
         if (v < 0 || v >= n) throw std::invalid_argument("computeCurvature: a triangle indexes a missing point");
+  if (in.graph && in.graph->size() != n)
+    throw std::invalid_argument("computeCurvature: the input graph does not match the points");
+  if (in.indices) detail::subsetLabels(*in.indices, n, "computeCurvature");  // range and repeats
   const bool organized = in.height > 1 && std::int64_t(in.width) * in.height == n;
-  if (!params.reorder || organized) return dropGraph(runStages(in, params), params);
+  const bool own_graph = in.graph && !in.reorder_graph;  // the caller's numbering is kept
+  if (!params.reorder || organized || own_graph) return dropGraph(runStages(in, params), params);
 
   // Morton order: on a randomly ordered cloud (scans merged, sampled, shuffled) the neighbours of
   // a point sit anywhere in memory and every stage waits on cache misses; sorted, they are near.
   auto t0 = std::chrono::steady_clock::now();
   const int threads = detail::resolveThreads(params.threads);
-  const detail::VisitOrder v = detail::relabelling(mortonOrder(pts));  // v.order[new] = old
+  const bool searched = in.graph && in.graph->visit_order.size() == std::size_t(n);  // its search order
+  const detail::VisitOrder v = detail::relabelling(searched ? in.graph->visit_order : mortonOrder(pts));  // v.order[new] = old
   if (v.identity) return dropGraph(runStages(in, params), params);  // already in order: nothing to copy
   const Eigen::Matrix3Xf sorted_points = detail::gatherColumns(pts, v, threads);
   Eigen::Matrix3Xf sorted_normals;
@@ -107,6 +115,17 @@ CurvatureResult computeCurvature(const CurvatureInput& in, const CurvatureParams
     for (const auto& t : *in.triangles)
       sorted_triangles.push_back({v.inverse[t[0]], v.inverse[t[1]], v.inverse[t[2]]});
     sorted_in.triangles = &sorted_triangles;
+  }
+  NeighborGraph sorted_graph;
+  if (in.graph) {
+    sorted_graph = detail::relabelGraph(*in.graph, v, threads);
+    sorted_in.graph = &sorted_graph;
+  }
+  std::vector<int> sorted_indices;
+  if (in.indices) {
+    sorted_indices.reserve(in.indices->size());
+    for (const int i : *in.indices) sorted_indices.push_back(v.inverse[i]);
+    sorted_in.indices = &sorted_indices;
   }
   const double reorder_seconds = secondsSince(t0);
 
@@ -142,7 +161,9 @@ CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& param
   if (params.progress) params.progress("neighbors", 0.0);
   NeighborGraph jet_graph;  // wider kNN graph for the first jets (empty if not built)
   const bool organized = in.height > 1 && std::int64_t(in.width) * in.height == n;
-  if (organized) {
+  if (in.graph) {
+    // given: nothing to search (runStages reads it in place)
+  } else if (organized) {
     const int k = params.neighborhood.mode == NeighborhoodParams::Mode::Knn ? params.neighborhood.k : params.neighborhood.max_k;
     res.graph = buildOrganizedNeighborGraph(pts, in.width, in.height, OrganizedNeighborParams{}, k);
   } else if (params.method == CurvatureMethod::Jet && params.neighborhood.mode == NeighborhoodParams::Mode::Knn &&
@@ -159,6 +180,7 @@ CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& param
   }
   if (params.progress) params.progress("neighbors", 1.0);
   res.stage_seconds.emplace_back("neighbors", secondsSince(t0));
+  const NeighborGraph& graph = in.graph ? *in.graph : res.graph;
 
   t0 = std::chrono::steady_clock::now();
   if (params.progress) params.progress("normals", 0.0);
@@ -168,10 +190,18 @@ CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& param
     np.has_viewpoint = true;
     np.viewpoint = in.viewpoint;
   }
-  if (in.normals) {
+  if (in.normals && in.normal_use == CurvatureInput::NormalUse::Guesses) {
+    res.normals.normals = detail::normalGuessesFromGiven(pts, graph, *in.normals, np);
+    res.normals.surface_variation = Eigen::VectorXf::Constant(n, std::numeric_limits<float>::quiet_NaN());
+    res.normals.valid.assign(n, 0);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3f g = res.normals.normals.col(i);
+      res.normals.valid[i] = g.allFinite() && g.squaredNorm() > 0.0f;
+    }
+  } else if (in.normals) {
     // File normals decide the sign; PCA keeps the geometry consistent with the graph.
     np.orientation = NormalParams::Orientation::None;
-    res.normals = estimateNormals(pts, res.graph, np, in.triangles);
+    res.normals = estimateNormals(pts, graph, np, in.triangles);
     for (int i = 0; i < n; ++i) {
       const Eigen::Vector3f f = in.normals->col(i);
       if (!f.allFinite() || f.squaredNorm() == 0.0f) continue;
@@ -183,29 +213,35 @@ CurvatureResult runStages(const CurvatureInput& in, const CurvatureParams& param
       }
     }
   } else {
-    res.normals = estimateNormals(pts, res.graph, np, in.triangles);
+    res.normals = estimateNormals(pts, graph, np, in.triangles);
   }
   if (params.progress) params.progress("normals", 1.0);
   res.stage_seconds.emplace_back("normals", secondsSince(t0));
 
   t0 = std::chrono::steady_clock::now();
+  const NeighborGraph* wide = jet_graph.size() == n ? &jet_graph : nullptr;
+  const bool subset_jets = in.indices && params.method == CurvatureMethod::Jet;
   switch (params.method) {
     case CurvatureMethod::Jet:
-      res.field = estimateJetCurvature(pts, res.graph, res.normals.normals, params.jet, params.threads, params.progress,
-                                       jet_graph.size() == n ? &jet_graph : nullptr);
+      // A subset: the jets where it reads them, and the hook below on its rings.
+      res.field = subset_jets ? detail::estimateJetsOnSubset(pts, graph, res.normals.normals, wide, *in.indices, params)
+                              : estimateJetCurvature(pts, graph, res.normals.normals, params.jet, params.threads,
+                                                     params.progress, wide);
       break;
     case CurvatureMethod::Tensor:
       res.field =
-          estimateTensorCurvature(pts, res.graph, res.normals.normals, params.tensor, params.threads, params.progress);
+          estimateTensorCurvature(pts, graph, res.normals.normals, params.tensor, params.threads, params.progress);
       break;
     case CurvatureMethod::Focal:
-      res.field = estimateFocalCurvature(pts, res.graph, res.normals.normals, params.focal, params.threads, params.progress);
+      res.field = estimateFocalCurvature(pts, graph, res.normals.normals, params.focal, params.threads, params.progress);
       break;
   }
   // The one extremality hook: e re-estimated from the gradient of k (crest/extremality.h).
-  applyExtremalityPostPass(pts, res.graph, res.field, params.extremality_mode, params.method == CurvatureMethod::Jet,
-                           params.extremality, params.threads);
+  if (!subset_jets)
+    applyExtremalityPostPass(pts, graph, res.field, params.extremality_mode, params.method == CurvatureMethod::Jet,
+                             params.extremality, params.threads);
   res.stage_seconds.emplace_back("curvature", secondsSince(t0));
+  if (in.graph && params.keep_graph) res.graph = *in.graph;  // CurvatureResult::graph is a copy
   return res;
 }
 

@@ -5,7 +5,7 @@
 
 namespace crest::detail {
 
-std::vector<int> subsetLabels(const pcl::Indices& indices, int n, const char* who) {
+std::vector<int> subsetLabels(const std::vector<int>& indices, int n, const char* who) {
   std::vector<int> labels(n, -1);
   for (std::size_t r = 0; r < indices.size(); ++r) {
     const auto i = indices[r];

@@ -486,6 +486,57 @@ TEST(CurvatureEstimation, IndicesOnANoisyCloudKeepThePostPass) {
   }
 }
 
+// The inputs the PCL classes hand computeCurvature (CurvatureInput::graph, ::normal_use,
+// ::indices), on the core directly.
+TEST(Curvature, GivenGraphNormalGuessesAndIndices) {
+  crest::SampleParams sp;
+  sp.count = 4000;
+  sp.seed = 12;
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);  // random order
+  const crest::NeighborGraph g = crest::buildNeighborGraph(s.points, crest::NeighborhoodParams::knn(20));
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  in.graph = &g;
+  crest::CurvatureParams p;
+  p.method = crest::CurvatureMethod::Tensor;
+  const crest::CurvatureResult mine = crest::computeCurvature(in, p);  // the caller's numbering
+  in.reorder_graph = true;
+  const crest::CurvatureResult sorted = crest::computeCurvature(in, p);  // run Morton-sorted
+  EXPECT_EQ(mine.graph.indices, g.indices);
+  EXPECT_EQ(sorted.graph.indices, g.indices);
+  int same = 0;
+  for (int i = 0; i < s.size(); ++i)
+    same += std::memcmp(&mine.field.k_max[i], &sorted.field.k_max[i], 4) == 0 &&
+            std::memcmp(&mine.field.e_min[i], &sorted.field.e_min[i], 4) == 0;
+  EXPECT_EQ(same, s.size());
+  const crest::NeighborGraph empty;
+  in.graph = &empty;
+  expectInvalid([&] { crest::computeCurvature(in, p); }, "computeCurvature: the input graph does not match the points");
+  // Normal guesses as given: inward normals give k < 0; a zero one is filled, signed like its
+  // neighbours'.
+  Eigen::Matrix3Xf inward = -s.normals;
+  inward.col(5).setZero();
+  crest::CurvatureInput gi;
+  gi.points = &s.points;
+  gi.normals = &inward;
+  gi.normal_use = crest::CurvatureInput::NormalUse::Guesses;
+  const crest::CurvatureResult r = crest::computeCurvature(gi);
+  EXPECT_LT(r.field.k_max[5], 0.0f);
+  EXPECT_LT(r.field.normal.col(5).dot(s.normals.col(5)), -0.99f);
+  EXPECT_LT(r.normals.normals.col(5).dot(s.normals.col(5)), -0.99f);
+  // Indices: the subset's points, each the whole cloud's bits.
+  std::vector<int> idx = {3999, 0, 17, 2500};
+  gi.indices = &idx;
+  const crest::CurvatureResult sub = crest::computeCurvature(gi);
+  for (const int i : idx) {
+    EXPECT_EQ(std::memcmp(&sub.field.k_min[i], &r.field.k_min[i], 4), 0) << i;
+    EXPECT_EQ(std::memcmp(&sub.field.e_max[i], &r.field.e_max[i], 4), 0) << i;
+    EXPECT_EQ(sub.field.t_max.col(i), r.field.t_max.col(i)) << i;
+  }
+  idx.push_back(17);
+  expectInvalid([&] { crest::computeCurvature(gi); }, "computeCurvature: index 17 given twice");
+}
+
 TEST(CurvatureEstimation, MisSetInputsThrowNamingTheProblem) {
   crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
   pcl::PointCloud<crest::PointCurvature> out;

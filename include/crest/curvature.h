@@ -1,6 +1,7 @@
 // The curvature pipeline in one call: neighbour graph -> oriented normals -> estimator. This is
-// what `crest curvature` and the crest-line stage run; each stage can also be called alone
-// (buildNeighborGraph, estimateNormals, estimateJetCurvature).
+// what `crest curvature`, the crest-line stage and the PCL-style classes
+// (crest/curvature_estimation.h) run; each stage can also be called alone (buildNeighborGraph,
+// estimateNormals, estimateJetCurvature).
 #pragma once
 
 #include <crest/curvature_field.h>
@@ -70,7 +71,26 @@ struct CurvatureInput {
   bool has_viewpoint = false;           ///< sensor origin known: orient normals towards it
   Eigen::Vector3f viewpoint{0, 0, 0};
   const std::vector<std::array<int, 3>>* triangles = nullptr;  ///< faces of a soup (orientation)
-  const Eigen::Matrix3Xf* normals = nullptr;  ///< normals from the file: orientation guess
+  const Eigen::Matrix3Xf* normals = nullptr;  ///< normals from the file (see normal_use)
+  /// How `normals` are read. Orientation: they decide the sign of the PCA normals (a file's
+  /// normals). Guesses: they are the normal guesses themselves (the PCL classes' input normals);
+  /// where one is NaN or zero at a finite point, the PCA normal signed like the given normals of
+  /// its graph neighbours (or, with none, like the majority of the cloud).
+  enum class NormalUse { Orientation, Guesses };
+  NormalUse normal_use = NormalUse::Orientation;
+  /// A neighbour graph over `points` (input numbering) used instead of building one
+  /// (CurvatureParams::neighborhood is then not read, and the jets get no wider first-scale
+  /// graph). reorder_graph: the pipeline may run it on the Morton-sorted copy (its visit_order,
+  /// if it has one for every point, as the order: e.g. a graph the caller searched in Morton
+  /// order); off, the stages run in the input numbering (the caller's own graph).
+  const NeighborGraph* graph = nullptr;
+  bool reorder_graph = false;
+  /// Estimate only these points (labels of `points`, each once; null: every point), each with the
+  /// numbers the whole cloud gives it: the graph and the normals stay whole-cloud, the jets run
+  /// where the subset's results read them (detail/pipeline_input.h; the cloud-level noise switches
+  /// then read those points). Other points of CurvatureResult::field are not meaningful. The
+  /// tensor and focal estimators estimate every point.
+  const std::vector<int>* indices = nullptr;
 };
 
 struct CurvatureResult {

@@ -9,15 +9,15 @@
 //   est.compute(out);                   // index-aligned with the input (or with setIndices:
 //                                       // one output point per index, as pcl::Feature)
 //
-// The shared machinery (inputs, indices, neighbour graph, normals, threads, output packing) is
-// CurvatureEstimationBase; each estimator is a thin subclass that runs its functional core on
-// the packed Matrix3Xf (JetCurvatureEstimation here; the tensor and focal estimators add theirs).
-// A graph built here (own k-d tree or search method) is walked in Morton order like
-// computeCurvature's (setReorder): on a randomly ordered cloud that is the difference between
-// reading neighbours from cache and from memory.
+// The shared machinery (inputs, indices, PCL search method, output packing) is
+// CurvatureEstimationBase; each estimator is a thin subclass that says which method and
+// parameters computeCurvature runs (JetCurvatureEstimation here; the tensor and focal estimators
+// add theirs). The stages are computeCurvature's (crest/curvature.h): the same graph, normals,
+// Morton reorder (setReorder) and estimator, on the packed Matrix3Xf.
 // Explicit instantiations for the common PCL point types live in the library.
 #pragma once
 
+#include <crest/curvature.h>
 #include <crest/curvature_field.h>
 #include <crest/extremality.h>
 #include <crest/indices.h>
@@ -34,64 +34,15 @@
 
 #include <functional>
 #include <memory>
+#include <type_traits>
 #include <vector>
 
 namespace crest {
 
-namespace detail {
-
-/// The non-template half of every estimator facade's compute() (src/curvature_estimation.cpp):
-/// the facade packs the cloud (and builds the graph itself only through a PCL search method);
-/// this builds crest's own graph otherwise, runs the stages on a Morton-sorted copy the way
-/// computeCurvature does (CurvatureParams::reorder, src/detail/relabel.h) and scatters the
-/// result back to input order.
-struct FacadeProblem {
-  const Eigen::Matrix3Xf* points = nullptr;    ///< the whole input cloud
-  const Eigen::Matrix3Xf* normals = nullptr;   ///< input normals, used as given (null: PCA normals)
-  std::shared_ptr<const NeighborGraph> graph;  ///< a graph over the input order (null: build one)
-  bool users_graph = false;  ///< `graph` came from setNeighborGraph: used as it is, never relabelled
-  NeighborhoodParams neighborhood;  ///< the graph built when none is given
-  int wide_k = 0;  ///< jets: if > neighborhood.k (kNN), the first-scale graph from the same search
-  NormalParams normal_params;       ///< orientation of the PCA normals (viewpoint)
-  bool reorder = true;              ///< run on a Morton-sorted copy unless the graph is the user's
-  std::vector<int> morton_order;    ///< mortonOrder(*points) if the caller has it (empty: computed here)
-  int threads = 0;
-  /// setIndices: the input labels to estimate (each once); null: every point.
-  const std::vector<int>* subset = nullptr;
-};
-/// One estimator core on points, graph and normal guesses in one labelling; `wide` is null or a
-/// kNN graph FacadeProblem::wide_k wide over the same points; `only` is null (every point) or
-/// the subset in that labelling: the core must give those points the numbers the whole cloud
-/// gives them (the other columns are not read).
-using FacadeEstimator =
-    std::function<CurvatureField(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                 const Eigen::Matrix3Xf& normals, const NeighborGraph* wide, const std::vector<int>* only)>;
-struct FacadeResult {
-  CurvatureField field;                        ///< input order
-  std::shared_ptr<const NeighborGraph> graph;  ///< input order (visit_order: the Morton order if sorted)
-};
-FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& estimator);
-
-/// JetCurvatureEstimation's core: the jets and computeCurvature's extremality post-pass. With
-/// `only`, the jets are fitted at those points (and at what their refits read); if the post-pass
-/// runs (mode On, or Auto on a subset whose jets read noisy), at the union of their post-pass
-/// rings (extremalityRings) as well, so that the subset gets the whole cloud's numbers.
-CurvatureField estimateJetsWithPostPass(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                        const Eigen::Matrix3Xf& normals, const NeighborGraph* wide,
-                                        const std::vector<int>* only, const JetParams& params, ExtremalityMode mode,
-                                        int threads);
-
-/// The points whose k the extremality post-pass reads when it estimates `only`, `only` included
-/// (estimateExtremalities' ring rule from the graph alone: breadth-first through the graph,
-/// expanding from points within radius_factor x the local spacing; a superset of the rings it
-/// keeps, which also drop invalid, obtuse-normal and over-bent samples). Increasing labels.
-std::vector<int> extremalityRings(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                  const std::vector<int>& only, const ExtremalityParams& params, int threads);
-
-}  // namespace detail
+static_assert(std::is_same_v<pcl::Indices, std::vector<int>>, "crest reads pcl::Indices as std::vector<int>");
 
 /// Inputs, neighbourhoods, normals and output packing shared by all estimators. Not virtual:
-/// subclasses call run() from their own compute() with their estimator core.
+/// subclasses call run() from their own compute() with the method and parameters they run.
 ///
 /// Neighbourhoods are always k-d tree (or search method) ones, also on organized clouds: for a
 /// depth image pass buildOrganizedNeighborGraph() through setNeighborGraph (what
@@ -119,7 +70,7 @@ class CurvatureEstimationBase {
   /// surface: the neighbour graph and the normal guesses (PCA + orientation, which propagates
   /// over the whole cloud) cover every point; the jets are fitted only at the indexed points and
   /// at what their refits and, where it runs, the extremality post-pass read
-  /// (detail::estimateJetsWithPostPass), so an indexed point gets the same numbers, bit for bit,
+  /// (CurvatureInput::indices), so an indexed point gets the same numbers, bit for bit,
   /// as in a whole-cloud compute() - except that the cloud-level noise switches (JetParams::
   /// noisy_scale Auto, ExtremalityMode::Auto) read the subset's jets instead of the whole
   /// cloud's: a subset much cleaner or noisier than the rest (a clean region of a noisy scan) may
@@ -162,12 +113,12 @@ class CurvatureEstimationBase {
 
  protected:
   /// Validates the inputs (throws std::invalid_argument naming the problem, where PCL's
-  /// initCompute logs), packs the cloud, runs `estimator` through detail::runFacade and writes
+  /// initCompute logs), packs the cloud, runs computeCurvature with the parameters `configure`
+  /// sets (method, its parameters, extremality mode) and writes
   /// the index-aligned output: one point per input point (or per index, the cloud organized only
   /// without indices), header copied, NaN fields and a quality code where the estimate is
   /// invalid; is_dense iff every output point is valid.
-  /// `wide_k`: see FacadeProblem (0: none).
-  void run(PointCloudOut& output, int wide_k, const detail::FacadeEstimator& estimator);
+  void run(PointCloudOut& output, const std::function<void(CurvatureParams&)>& configure);
 
   PointCloudInConstPtr input_;
   PointCloudNConstPtr normals_;
@@ -209,14 +160,11 @@ class JetCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointNT,
   /// Fills `output`; throws std::invalid_argument on missing or inconsistent inputs.
   void compute(PointCloudOut& output) {
     params_.validate();
-    this->run(output, params_.jet_neighbors,
-              [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
-                     const NeighborGraph* wide, const std::vector<int>* only) {
-                // computeCurvature's extremality post-pass (crest/extremality.h), so the facade
-                // stays bit for bit the pipeline on noisy clouds too, in every mode.
-                return detail::estimateJetsWithPostPass(p, g, n, wide, only, params_, extremality_mode_,
-                                                        this->threads_);
-              });
+    this->run(output, [this](CurvatureParams& p) {
+      p.method = CurvatureMethod::Jet;
+      p.jet = params_;
+      p.extremality_mode = extremality_mode_;
+    });
   }
 
  private:

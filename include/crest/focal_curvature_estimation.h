@@ -27,8 +27,11 @@ class FocalCurvatureEstimation : public CurvatureEstimationBase<PointInT, PointN
   /// Fills `output`; throws std::invalid_argument on missing or inconsistent inputs.
   void compute(PointCloudOut& output) {
     params_.validate();
-    this->run(output, 0, [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
-                                const NeighborGraph*, const std::vector<int>*) { return estimateFocalCurvature(p, g, n, params_, this->threads_); });
+    this->run(output, [this](CurvatureParams& p) {
+      p.method = CurvatureMethod::Focal;
+      p.focal = params_;
+      p.extremality_mode = ExtremalityMode::Off;  // the estimator's own e
+    });
   }
 
  private:

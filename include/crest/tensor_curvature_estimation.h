@@ -27,8 +27,11 @@ class TensorCurvatureEstimation : public CurvatureEstimationBase<PointInT, Point
   /// Fills `output`; throws std::invalid_argument on missing or inconsistent inputs.
   void compute(PointCloudOut& output) {
     params_.validate();
-    this->run(output, 0, [this](const Eigen::Matrix3Xf& p, const NeighborGraph& g, const Eigen::Matrix3Xf& n,
-                                const NeighborGraph*, const std::vector<int>*) { return estimateTensorCurvature(p, g, n, params_, this->threads_); });
+    this->run(output, [this](CurvatureParams& p) {
+      p.method = CurvatureMethod::Tensor;
+      p.tensor = params_;
+      p.extremality_mode = ExtremalityMode::Off;  // the estimator's own e
+    });
   }
 
  private:

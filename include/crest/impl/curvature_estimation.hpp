@@ -1,5 +1,5 @@
 // Template bodies of crest/curvature_estimation.h (glue only: validation, packing, the PCL
-// search-method graph, output; the stages run in detail::runFacade, src/curvature_estimation.cpp).
+// search-method graph, output; the stages are computeCurvature's, crest/curvature.h).
 #pragma once
 
 #include <crest/curvature_estimation.h>
@@ -16,8 +16,8 @@
 namespace crest {
 
 template <typename PointInT, typename PointNT, typename PointOutT>
-void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& output, int wide_k,
-                                                                 const detail::FacadeEstimator& estimator) {
+void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& output,
+                                                                 const std::function<void(CurvatureParams&)>& configure) {
   const std::string who = "CurvatureEstimation: ";
   if (!input_) throw std::invalid_argument(who + "no input cloud (setInputCloud)");
   const int n = static_cast<int>(input_->size());
@@ -25,11 +25,7 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
     throw std::invalid_argument(who + "input normals (" + std::to_string(normals_->size()) +
                                 ") do not match the input cloud (" + std::to_string(n) + ")");
   // setIndices: each index once and in range (detail::subsetLabels throws naming the index).
-  std::vector<int> subset;
-  if (indices_) {
-    detail::subsetLabels(*indices_, n, "CurvatureEstimation");
-    subset.assign(indices_->begin(), indices_->end());
-  }
+  if (indices_) detail::subsetLabels(*indices_, n, "CurvatureEstimation");
   if (graph_ && graph_->size() != n)
     throw std::invalid_argument(who + "the neighbour graph has " + std::to_string(graph_->size()) +
                                 " points, the input cloud " + std::to_string(n));
@@ -56,24 +52,29 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
     }
   }
   CurvatureField field;
-  if (n > 0 && !(indices_ && subset.empty())) {
-    detail::FacadeProblem prob;
-    prob.points = &points;
-    prob.normals = normals_ ? &normals : nullptr;
-    prob.users_graph = graph_ != nullptr;
-    // The PCL queries too walk the cloud in Morton order (the tree's nodes stay in cache).
-    if (reorder_ && !graph_) prob.morton_order = mortonOrder(points);
-    prob.graph = graph_ ? graph_ : (search_ ? searchGraph(points, prob.morton_order) : nullptr);
-    prob.neighborhood = k_ > 0 ? NeighborhoodParams::knn(k_) : NeighborhoodParams::radiusSearch(float(radius_));
-    prob.wide_k = wide_k;
-    prob.normal_params.has_viewpoint = has_viewpoint_;
-    prob.normal_params.viewpoint = viewpoint_;
-    prob.reorder = reorder_;
-    prob.threads = threads_;
-    prob.subset = indices_ ? &subset : nullptr;
-    detail::FacadeResult res = detail::runFacade(prob, estimator);
+  if (n > 0 && !(indices_ && indices_->empty())) {
+    CurvatureInput in;
+    in.points = &points;
+    in.normals = normals_ ? &normals : nullptr;
+    in.normal_use = CurvatureInput::NormalUse::Guesses;  // used as given, holes filled
+    in.has_viewpoint = has_viewpoint_;
+    in.viewpoint = viewpoint_;
+    in.indices = indices_ ? indices_.get() : nullptr;
+    CurvatureParams params;
+    configure(params);
+    if (!graph_) params.neighborhood = k_ > 0 ? NeighborhoodParams::knn(k_) : NeighborhoodParams::radiusSearch(float(radius_));
+    params.threads = threads_;
+    params.reorder = reorder_;
+    // The PCL queries too walk the cloud in Morton order (the tree's nodes stay in cache); the
+    // pipeline then runs in the order the graph carries (CurvatureInput::reorder_graph).
+    std::shared_ptr<const NeighborGraph> given =
+        graph_ ? graph_ : search_ ? searchGraph(points, reorder_ ? mortonOrder(points) : std::vector<int>()) : nullptr;
+    in.graph = given.get();
+    in.reorder_graph = !graph_;
+    params.keep_graph = !given;  // a given graph is handed back as it is, not copied
+    CurvatureResult res = computeCurvature(in, params);
     field = std::move(res.field);
-    graph_used_ = std::move(res.graph);
+    graph_used_ = given ? given : std::make_shared<const NeighborGraph>(std::move(res.graph));
   } else {
     field.resize(0);
     graph_used_ = std::make_shared<const NeighborGraph>();
@@ -119,8 +120,9 @@ void CurvatureEstimationBase<PointInT, PointNT, PointOutT>::run(PointCloudOut& o
   output.is_dense = dense;
 }
 
-// The graph from the user's PCL search method, in input order (runFacade relabels it); points
-// queried in the order `visit` (empty: 0..n-1), rows the same either way.
+// The graph from the user's PCL search method, in input order (computeCurvature relabels it);
+// points queried in the order `visit` (empty: 0..n-1), rows the same either way; `visit` is the
+// graph's visit_order, which computeCurvature then runs in.
 template <typename PointInT, typename PointNT, typename PointOutT>
 std::shared_ptr<const NeighborGraph> CurvatureEstimationBase<PointInT, PointNT, PointOutT>::searchGraph(
     const Eigen::Matrix3Xf& points, const std::vector<int>& visit) {
@@ -158,6 +160,7 @@ std::shared_ptr<const NeighborGraph> CurvatureEstimationBase<PointInT, PointNT, 
       g->sq_dists[o++] = d;
     }
   }
+  g->visit_order = visit;
   return g;
 }
 

@@ -1,17 +1,13 @@
-// The non-template half of the PCL-style estimators (crest/curvature_estimation.h): graph,
-// normals and the estimator core on a Morton-sorted copy of the cloud, the way computeCurvature
-// runs them, and the result back in input order. The relabelling is detail/relabel.h's, shared
-// with computeCurvature and the focal / tensor visit-order relabelling.
-#include <crest/curvature_estimation.h>
+// What computeCurvature does with the PCL path's inputs (detail/pipeline_input.h): given normals
+// as guesses with their holes filled, and the jets and the post-pass on a subset.
+#include "detail/pipeline_input.h"
 
-#include "detail/relabel.h"
 #include "detail/threads.h"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <stdexcept>
 #include <utility>
 
 #include <omp.h>
@@ -70,102 +66,35 @@ void copyPoint(const CurvatureField& from, int i, CurvatureField& to) {
 
 }  // namespace
 
-FacadeResult runFacade(const FacadeProblem& problem, const FacadeEstimator& estimator) {
-  if (!problem.points) throw std::invalid_argument("runFacade: no points");
-  const Eigen::Matrix3Xf& input = *problem.points;
-  const int n = static_cast<int>(input.cols());
-  const int threads = resolveThreads(problem.threads);
-  // A user's graph keeps its numbering (the caller chose it); a graph built here, or from the
-  // caller's search method, is walked in Morton order: on a randomly ordered cloud every stage
-  // then reads its neighbours from nearby memory.
-  const VisitOrder v =
-      problem.reorder && !problem.users_graph
-          ? relabelling(problem.morton_order.empty() ? mortonOrder(input) : problem.morton_order)
-          : VisitOrder{};
-  Eigen::Matrix3Xf sorted_points, sorted_normals;
-  if (!v.identity) sorted_points = gatherColumns(input, v, threads);
-  const Eigen::Matrix3Xf& points = v.identity ? input : sorted_points;
-
-  NeighborGraph built, wide;
-  const NeighborGraph* graph = problem.graph.get();
-  if (graph && !v.identity) {
-    built = relabelGraph(*graph, v, threads);
-    graph = &built;
-  } else if (!graph) {
-    const NeighborhoodParams& np = problem.neighborhood;
-    if (np.mode == NeighborhoodParams::Mode::Knn && problem.wide_k > np.k) {
-      // As computeCurvature: the first jets read the wider rows (indices only) of the same search.
-      NestedKnnGraphs both = buildNestedKnnGraphs(points, np.k, problem.wide_k, threads, false);
-      built = std::move(both.narrow);
-      wide = std::move(both.wide);
-    } else {
-      built = buildNeighborGraph(points, np, threads);
-    }
-    graph = &built;
-  }
-
-  NormalParams np = problem.normal_params;
-  np.threads = problem.threads;
-  Eigen::Matrix3Xf guesses;
-  if (problem.normals) {
-    if (problem.normals->cols() != n) throw std::invalid_argument("runFacade: normals do not match the points");
-    if (!v.identity) sorted_normals = gatherColumns(*problem.normals, v, threads);
-    const Eigen::Matrix3Xf& given = v.identity ? *problem.normals : sorted_normals;
-    if (missingNormals(points, given)) guesses = filledNormals(points, *graph, given, np);
-  } else {
-    guesses = estimateNormals(points, *graph, np).normals;
-  }
-  const Eigen::Matrix3Xf& normals = guesses.cols() == n ? guesses : v.identity ? *problem.normals : sorted_normals;
-
-  // setIndices: the subset in the labels the stages run in.
-  std::vector<int> only;
-  if (problem.subset) {
-    only.reserve(problem.subset->size());
-    for (const int i : *problem.subset) only.push_back(v.identity ? i : v.inverse[i]);
-  }
-  FacadeResult res;
-  CurvatureField field =
-      estimator(points, *graph, normals, wide.size() == n ? &wide : nullptr, problem.subset ? &only : nullptr);
-  res.field = v.identity ? std::move(field) : scatterField(field, v, threads);
-  if (problem.graph) {
-    res.graph = problem.graph;  // already in input order
-  } else if (v.identity) {
-    res.graph = std::make_shared<const NeighborGraph>(std::move(built));
-  } else {
-    res.graph = std::make_shared<const NeighborGraph>(graphInInputNumbering(built, v, threads));
-  }
-  return res;
+Eigen::Matrix3Xf normalGuessesFromGiven(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                        const Eigen::Matrix3Xf& given, const NormalParams& params) {
+  return missingNormals(points, given) ? filledNormals(points, graph, given, params) : given;
 }
 
-CurvatureField estimateJetsWithPostPass(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
-                                        const Eigen::Matrix3Xf& normals, const NeighborGraph* wide,
-                                        const std::vector<int>* only, const JetParams& params, ExtremalityMode mode,
-                                        int threads) {
-  const ExtremalityParams ep;  // the pipeline's (CurvatureParams::extremality defaults)
-  if (!only) {
-    CurvatureField f = estimateJetCurvature(points, graph, normals, params, threads, {}, wide);
-    applyExtremalityPostPass(points, graph, f, mode, true, ep, threads);
-    return f;
-  }
+CurvatureField estimateJetsOnSubset(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
+                                    const Eigen::Matrix3Xf& normals, const NeighborGraph* wide,
+                                    const std::vector<int>& only, const CurvatureParams& params) {
+  const int threads = params.threads;
+  const ExtremalityParams& ep = params.extremality;
   CurvatureField f;
-  if (mode != ExtremalityMode::On) {
-    f = estimateJetCurvature(points, graph, normals, params, threads, {}, wide, only);
+  if (params.extremality_mode != ExtremalityMode::On) {
+    f = estimateJetCurvature(points, graph, normals, params.jet, threads, params.progress, wide, &only);
     // Auto decides on the subset's jets (the whole cloud's are not computed).
-    if (mode == ExtremalityMode::Off || !isNoisyCloud(f, graph, ep.auto_noise_threshold)) return f;
+    if (params.extremality_mode == ExtremalityMode::Off || !isNoisyCloud(f, graph, ep.auto_noise_threshold)) return f;
   }
   // The post-pass reads the final k of every point of the subset's rings: fit those too (Auto:
   // only those not fitted yet, the subset's jets are final), then run it (the decision is taken).
-  const std::vector<int> rings = extremalityRings(points, graph, *only, ep, threads);
-  if (mode == ExtremalityMode::On) {
-    f = estimateJetCurvature(points, graph, normals, params, threads, {}, wide, &rings);
+  const std::vector<int> rings = extremalityRings(points, graph, only, ep, threads);
+  if (params.extremality_mode == ExtremalityMode::On) {
+    f = estimateJetCurvature(points, graph, normals, params.jet, threads, params.progress, wide, &rings);
   } else {
     std::vector<char> done(points.cols(), 0);
-    for (const int i : *only) done[i] = 1;
+    for (const int i : only) done[i] = 1;
     std::vector<int> rest;
     for (const int i : rings)
       if (!done[i]) rest.push_back(i);
-    CurvatureField g = estimateJetCurvature(points, graph, normals, params, threads, {}, wide, &rest);
-    for (const int i : *only) copyPoint(f, i, g);
+    CurvatureField g = estimateJetCurvature(points, graph, normals, params.jet, threads, {}, wide, &rest);
+    for (const int i : only) copyPoint(f, i, g);
     f = std::move(g);
   }
   applyExtremalityPostPass(points, graph, f, ExtremalityMode::On, true, ep, threads);
