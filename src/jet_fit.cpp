@@ -87,6 +87,12 @@ void JetParams::validate() const {
   if (!(extremality_anisotropy >= 1.0))
     throw std::invalid_argument("JetParams.extremality_anisotropy must be >= 1");
   if (extremality_max_neighbors < 1) throw std::invalid_argument("JetParams.extremality_max_neighbors must be >= 1");
+  if (quartic_neighbors < 0) throw std::invalid_argument("JetParams.quartic_neighbors must be >= 0");
+  if (!(quartic_gate >= 0.0)) throw std::invalid_argument("JetParams.quartic_gate must be >= 0");
+  if (!(quartic_consistency >= 0.0)) throw std::invalid_argument("JetParams.quartic_consistency must be >= 0");
+  if (smoothing_neighbors < 0) throw std::invalid_argument("JetParams.smoothing_neighbors must be >= 0");
+  if (!(smoothing_noise_threshold >= 0.0))
+    throw std::invalid_argument("JetParams.smoothing_noise_threshold must be >= 0");
   if (circle_iterations < 0) throw std::invalid_argument("JetParams.circle_iterations must be >= 0");
   if (!(circle_clip >= 0.0 && circle_clip < 1.0)) throw std::invalid_argument("JetParams.circle_clip must be in [0, 1)");
   if (!(max_condition > 1.0)) throw std::invalid_argument("JetParams.max_condition must be > 1");
@@ -374,6 +380,106 @@ double normalCurvatureAlong(const detail::JetCore& jc, const Eigen::Vector3d& t)
   return t2.dot(jc.monge.W * t2);
 }
 
+// JetParams::quartic_neighbors: k_max / k_min of point i (the quadratic refits' on K1 samples,
+// along t_max / t_min) replaced by those of a degree-4 fit on the quartic_neighbors nearest
+// where the two differ significantly and the quartic agrees with itself on half as many.
+void quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen::Vector3d& t_max,
+                  const Eigen::Vector3d& t_min, const JetParams& params) {
+  const int K4 = std::min(f.samples - 1, params.quartic_neighbors), Kh = std::max(K1, K4 / 2);
+  if (Kh >= K4) return;
+  JetParams p4 = params;
+  p4.degree = 4;
+  const detail::JetCore j4 = f.fitPrefix(K4 + 1, p4, false, 4);
+  if (j4.quality != EstimateQuality::Ok || j4.degree != 4) return;
+  float* ks[2] = {&out.k_max[i], &out.k_min[i]};
+  float* ss[2] = {&out.sigma_k_max[i], &out.sigma_k_min[i]};
+  const Eigen::Vector3d* ts[2] = {&t_max, &t_min};
+  double k4[2], s4[2];
+  bool take[2], any = false;
+  for (int a = 0; a < 2; ++a) {
+    k4[a] = normalCurvatureAlong(j4, *ts[a]);
+    s4[a] = detail::curvatureSigmaAlong(j4, *ts[a]);
+    const double d = k4[a] - *ks[a];
+    take[a] = std::isfinite(k4[a]) && std::isfinite(s4[a]) && d * d > params.quartic_gate * params.quartic_gate * s4[a] * s4[a];
+    any |= take[a];
+  }
+  if (!any) return;
+  const detail::JetCore jh = f.fitPrefix(Kh + 1, p4, false, 4);
+  if (jh.quality != EstimateQuality::Ok || jh.degree != 4) return;
+  for (int a = 0; a < 2; ++a) {
+    if (!take[a]) continue;
+    const double kh = normalCurvatureAlong(jh, *ts[a]), sh = detail::curvatureSigmaAlong(jh, *ts[a]);
+    const double var = std::max(sh * sh - s4[a] * s4[a], 0.25 * sh * sh);
+    const double d = kh - k4[a];
+    if (!(std::isfinite(kh) && d * d <= params.quartic_consistency * params.quartic_consistency * var)) continue;
+    *ks[a] = static_cast<float>(k4[a]);
+    *ss[a] = static_cast<float>(s4[a]);
+  }
+  // Both taken along fixed directions: keep the order (an umbilic-like point if it flipped).
+  if (out.k_min[i] > out.k_max[i]) out.k_min[i] = out.k_max[i] = 0.5f * (out.k_min[i] + out.k_max[i]);
+}
+
+// Minimal rotation taking unit a onto unit b (identity if they are nearly opposite; such
+// neighbours are skipped by the caller).
+Eigen::Matrix3d rotationOnto(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const Eigen::Vector3d v = a.cross(b);
+  const double c = a.dot(b);
+  if (c < -0.999) return Eigen::Matrix3d::Identity();
+  Eigen::Matrix3d vx;
+  vx << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return Eigen::Matrix3d::Identity() + vx + vx * vx / (1.0 + c);
+}
+
+// JetParams::smoothing_neighbors: the shape operator of every valid point averaged over itself
+// and its nearest graph neighbours (read from a copy, so the result does not depend on the
+// visit order or the thread count).
+void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& graph, CurvatureField& field, int M,
+                          int threads, const std::vector<char>* subset) {
+  const int n = field.size();
+  const Eigen::Matrix3Xf t_max = field.t_max, t_min = field.t_min;
+  const Eigen::VectorXf k_max = field.k_max, k_min = field.k_min;
+#pragma omp parallel for schedule(static) num_threads(detail::resolveThreads(threads))
+  for (int i = 0; i < n; ++i) {
+    if (!field.valid(i) || (subset && !(*subset)[i])) continue;
+    const int m = std::min(M, graph.degree(i));
+    if (m <= 0) continue;
+    const Eigen::Vector3d np = field.normal.col(i).cast<double>(), pi = pts.col(i).cast<double>();
+    const double h2 = (pts.col(graph.begin(i)[m - 1]).cast<double>() - pi).squaredNorm();
+    if (!(h2 > 0.0)) continue;
+    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+    double W = 0.0;
+    for (int t = -1; t < m; ++t) {
+      const int j = t < 0 ? i : graph.begin(i)[t];
+      if (!field.valid(j)) continue;
+      const Eigen::Vector3d nq = field.normal.col(j).cast<double>();
+      if (!(nq.dot(np) >= 0.5)) continue;
+      const Eigen::Vector3d a = t_max.col(j).cast<double>(), b = t_min.col(j).cast<double>();
+      const Eigen::Matrix3d R = rotationOnto(nq, np);
+      const Eigen::Matrix3d Sq = R * (double(k_max[j]) * a * a.transpose() + double(k_min[j]) * b * b.transpose()) * R.transpose();
+      double w = std::exp(-2.0 * (pts.col(j).cast<double>() - pi).squaredNorm() / h2);
+      const double s2 = double(field.sigma_k_max[j]) * field.sigma_k_max[j] + double(field.sigma_k_min[j]) * field.sigma_k_min[j];
+      if (s2 > 0.0 && std::isfinite(s2)) w /= s2;
+      S += w * Sq;
+      W += w;
+    }
+    if (!(W > 0.0)) continue;
+    S /= W;
+    Eigen::Vector3d u = t_max.col(i).cast<double>();
+    u = (u - u.dot(np) * np).normalized();
+    const Eigen::Vector3d v = np.cross(u);
+    Eigen::Matrix2d S2;
+    S2 << u.dot(S * u), u.dot(S * v), v.dot(S * u), v.dot(S * v);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S2);
+    Eigen::Vector3d tm = (es.eigenvectors()(0, 1) * u + es.eigenvectors()(1, 1) * v).normalized();
+    if (!tm.allFinite()) continue;
+    if (tm.dot(u) < 0.0) tm = -tm;  // keep the orientation e was taken in
+    field.k_min[i] = static_cast<float>(es.eigenvalues()[0]);
+    field.k_max[i] = static_cast<float>(es.eigenvalues()[1]);
+    field.t_max.col(i) = tm.cast<float>();
+    field.t_min.col(i) = np.cross(tm).cast<float>();
+  }
+}
+
 // Runs body(fitter, i) for every point in chunks, reporting progress between chunks.
 // Points are visited in `order` (a Morton order): on a randomly ordered cloud consecutive
 // points then share their ring neighbourhoods in cache, where the input order makes every
@@ -439,23 +545,34 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   CurvatureField field;
   // `only`: the refits read the first jets of each point's graph neighbours, so the first pass
   // fits those too (mark 1) and they are invalidated again at the end; the rest stays NaN.
-  std::vector<char> mark;
+  // The shape-operator smoothing (JetParams::smoothing_neighbors) reads the refits of each
+  // point's first smoothing_neighbors graph neighbours: those are refitted too (mark 2) and,
+  // like the mark-1 points, invalidated at the end (in_only: the points asked for).
+  std::vector<char> mark, in_only;
   if (only) {
     field.resize(n);
     mark.assign(n, 0);
+    in_only.assign(n, 0);
     for (const int i : *only) {
       if (i < 0 || i >= n) throw std::invalid_argument("estimateJetCurvature: `only` indexes a missing point");
       mark[i] = 2;
+      in_only[i] = 1;
     }
+    if (params.adaptive_scale && params.smoothing_neighbors > 0)
+      for (const int i : *only) {
+        const int m = std::min(params.smoothing_neighbors, graph.degree(i));
+        for (int t = 0; t < m; ++t) mark[graph.begin(i)[t]] = 2;
+      }
     if (params.adaptive_scale)
-      for (const int i : *only)
-        for (const int* j = graph.begin(i); j != graph.end(i); ++j) mark[*j] = std::max<char>(mark[*j], 1);
+      for (int i = 0; i < n; ++i)
+        if (mark[i] == 2)
+          for (const int* j = graph.begin(i); j != graph.end(i); ++j) mark[*j] = std::max<char>(mark[*j], 1);
   } else {
     detail::allocateField(field, n);
   }
   auto finish = [&]() -> CurvatureField {
     for (std::size_t i = 0; i < mark.size(); ++i)
-      if (mark[i] == 1) field.invalidate(static_cast<int>(i), EstimateQuality::FitFailed);
+      if (mark[i] != 0 && !in_only[i]) field.invalidate(static_cast<int>(i), EstimateQuality::FitFailed);
     return std::move(field);
   };
   if (progress) progress("curvature", 0.0);
@@ -499,7 +616,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // the focal and tensor estimators).
   JetParams prm = params;
   bool curv = params.curvature_scale || params.noisy_scale == JetParams::NoisyScale::Curvature;
-  const bool noisy_cloud = detail::medianNoiseRatio(field.residual, graph.meanSpacing()) > params.auto_noise_threshold;
+  const double cloud_noise = detail::medianNoiseRatio(field.residual, graph.meanSpacing());
+  const bool noisy_cloud = cloud_noise > params.auto_noise_threshold;
   if (!curv && params.noisy_scale == JetParams::NoisyScale::Auto) curv = noisy_cloud;
   prm.curvature_scale = curv;
   // A noisy cloud is noisy everywhere: refit every point whose residual shows noise at all (the
@@ -560,7 +678,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     std::nth_element(sps, sps + ms / 2, sps + ms);
     const double sp = sps[ms / 2];
     const bool directional = prm.extremality_anisotropy != 1.0;
-    const int load = std::max(prm.scale_max_neighbors, directional ? prm.extremality_max_neighbors : 0);
+    const int load = std::max({prm.scale_max_neighbors, directional ? prm.extremality_max_neighbors : 0,
+                               prm.quartic_neighbors});
     if (f.load(i, load, prm) != EstimateQuality::Ok) return;
     const int avail = std::min(f.samples - 1, prm.scale_max_neighbors);
     JetParams pk = params;
@@ -602,6 +721,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
         }
       }
     }
+    if (prm.quartic_neighbors > 0) quarticCheck(f, out, i, K1, t_max, t_min, params);
     // e along the stored directions from degree-3 fits on wider neighbourhoods: e_min (and
     // e_max if not directional) on the extremality_factor x K1 nearest, e_max on as many samples
     // in an ellipse elongated along t_max (JetParams::extremality_anisotropy).
@@ -621,6 +741,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
         out.e_max[i] = static_cast<float>(detail::extremalityAlong(jd, t_max));
     }
   });
+  if (curv && prm.smoothing_neighbors > 0 && cloud_noise > prm.smoothing_noise_threshold)
+    smoothShapeOperators(points, graph, field, prm.smoothing_neighbors, threads, only ? &in_only : nullptr);
   return finish();
 }
 

@@ -12,13 +12,19 @@
 //   sphere, cylinder, torus clean: k <= 0.005, rms |e| <= 0.02 / R^2            -- met with R the
 //     smallest curvature radius (torus: tube radius 0.4, bar 0.125; 0.069 measured);
 //   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- NOT met for k
-//     (defaults: ellipsoid 0.068 / 0.099, Monge 0.130 / 0.184; CGAL's best hand-picked setting
-//     per case: k 0.09-0.15, |e| 0.5); |e| see below. The assertions pin what we reach;
-//   robust vs plain least squares on k: 2x asked, 1.01x / 1.10x reached -- NOT met, and not
+//     (defaults: ellipsoid 0.061 / 0.085, Monge 0.093 / 0.140, with the quartic check and the
+//     shape-operator smoothing of JetParams::quartic_neighbors / smoothing_neighbors; 0.068 /
+//     0.099 and 0.130 / 0.184 without; CGAL's best hand-picked setting per case: k 0.09-0.15,
+//     |e| 0.5); |e| see below. The assertions pin what we reach;
+//   robust vs plain least squares on k: 2x asked, 1.09x / 1.10x reached -- NOT met, and not
 //     reachable with these clouds: the outliers are uniform in the bounding box, so few fall in
 //     a neighbourhood (the adjacent-normal filter drops most of those), and the robust fit's k is
-//     the same with and without them (ellipsoid 0.0677 / 0.0986 with, 0.0674 / 0.0990 without):
-//     plain least squares has almost nothing to lose to them on k.
+//     the same with and without them. Measured before the quartic check / smoothing (k_pair,
+//     outliers with / without): robust ellipsoid 0.0712 / 0.0710, Monge 0.1579 / 0.1560; even a
+//     truly plain fit (no M-estimator AND no adjacent-normal filter, same pipeline) only reads
+//     0.0719 / 0.0669 and 0.1754 / 0.1620: the outliers cost plain least squares 7-8 % on k, the
+//     Gaussian noise is the rest, so no robust fit can be 2x better here. The comparison run
+//     keeps switching the M-estimator off only (RobustLoss::None).
 // JetParams::curvature_scale (the default's path on these clouds) (per-point K ~ kappa^-0.4, quadratic + osculating-circle
 // correction, e from a cubic on 4x as many samples), same noisy cases: ellipsoid k 0.068 / 0.099,
 //   |e| 0.58 / 0.71 (0.27 / 0.35 with e from the gradient of k, the default extremality_mode
@@ -136,16 +142,19 @@ TEST_F(JetAccuracy, CleanSphereCylinderTorus) {
 
 TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   // Measured with the defaults (noisy_scale Auto takes the curvature-adapted scale on these
-  // clouds, and extremality_mode Auto re-estimates e from the gradient of k, crest/extremality.h;
-  // bars of the issue: k 0.05, |e| 0.4, reached by the ellipsoid |e| 0.27 / 0.35; the Monge |e|
-  // 0.61 / 0.47 were 0.78 / 0.29 with the jets' own e).
-  // Issue bar for ls_ratio: 2x. Measured on k: 1.01x (ellipsoid), 1.10x (Monge) -- at the
+  // clouds, with the quartic check and the shape-operator smoothing, and extremality_mode Auto
+  // re-estimates e from the gradient of k, crest/extremality.h; bars of the issue: k 0.05, |e|
+  // 0.4, reached by the ellipsoid |e| 0.25 / 0.35; the Monge |e| 0.64 / 0.40 were 0.61 / 0.47
+  // without the check and smoothing, 0.78 / 0.29 with the jets' own e). k: ellipsoid 0.061 /
+  // 0.085, Monge 0.093 / 0.140 (0.068 / 0.099 and 0.130 / 0.184 without).
+  // Issue bar for ls_ratio: 2x. Measured on k: 1.09x (ellipsoid), 1.10x (Monge; 1.01x / 1.10x
+  // without the check and smoothing) -- at the
   // curvature-adapted scale (~150 samples) the Gaussian noise dominates, few of the outliers
   // (uniform in the bounding box) fall inside a neighbourhood and the adjacent-normal filter
   // removes most of those that do; plain least squares gains as much from the scale. The robust
   // loss showed on the jets' own e (ellipsoid |e_max| 0.58 against 0.96); e from the gradient of
-  // k follows k, so plain least squares now reads 0.97x (ellipsoid) and 1.03x (Monge) on |e_max|.
-  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.30, 0.39, 0.95, 0.88}, {"monge", 0.143, 0.203, 0.67, 0.52, 1.05, 1.0}},
+  // k follows k, so plain least squares now reads 0.96x (ellipsoid) and 1.06x (Monge) on |e_max|.
+  expectNoisyWithin({{"ellipsoid", 0.067, 0.094, 0.28, 0.39, 1.0, 0.88}, {"monge", 0.102, 0.154, 0.70, 0.44, 1.0, 0.95}},
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf("NOTE issue 3 bars not met: noisy k <= 0.05, |e| <= 0.4, robust >= 2x plain least squares\n");
@@ -165,12 +174,13 @@ TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormalsAndBoundedExtremalities
   // Exact e = 0 on both, so |e| is judged by its absolute rms and its maximum, in units of
   // 1 / R^2 (R the smallest curvature radius: sphere 1, torus tube 0.4; the clean bar is rms
   // <= 0.02 / R^2). Measured + ~10 % (0.2 x spacing + 2 % outliers, defaults, e from the
-  // gradient of k): sphere rms |e_max| / |e_min| 0.173 / 0.167, max 0.80; torus 0.088 / 0.021,
-  // max 0.28 (jets' own e: sphere 0.218 / 0.212, torus 0.517 / 0.064, max 1.49): no point
+  // gradient of k): sphere rms |e_max| / |e_min| 0.193 / 0.186, max 0.80; torus 0.087 / 0.021,
+  // max 0.34 (0.173 / 0.167, 0.80 and 0.088 / 0.021, 0.28 before the quartic check and the
+  // smoothing; jets' own e: sphere 0.218 / 0.212, torus 0.517 / 0.064, max 1.49): no point
   // blows up. (The table's relative L2 of |e| used to divide by the
   // ~1e-12 rounding residue of the exact e and printed ~1e12 for the torus.)
-  const struct { const char* name; double R, e_max, e_min, e_abs_max; } cases[] = {{"sphere", 1.0, 0.19, 0.185, 0.89},
-                                                                                    {"torus", 0.4, 0.097, 0.0234, 0.31}};
+  const struct { const char* name; double R, e_max, e_min, e_abs_max; } cases[] = {{"sphere", 1.0, 0.212, 0.205, 0.89},
+                                                                                    {"torus", 0.4, 0.097, 0.0234, 0.375}};
   for (const auto& c : cases) {
     const auto m = run(c.name, 0.2, 0.02);
     const double r2 = c.R * c.R;
@@ -188,10 +198,12 @@ TEST_F(JetAccuracy, NoisyCurvatureScale) {
   cs.jet.curvature_scale = true;
   // Measured + ~10 % (see the header; e from the gradient of k, extremality_mode Auto). Sphere
   // and torus: absolute rms of |e| (exact e = 0; 1 / R^2 = 1 and 6.25) and max |e|.
-  expectNoisyWithin({{"ellipsoid", 0.075, 0.109, 0.30, 0.39, 0.95, 0.0, 10.4},
-                     {"monge", 0.143, 0.203, 0.67, 0.52, 1.0, 0.0, 13.6},
-                     {"sphere", 0.079, 0.080, 0.19, 0.185, 0.0, 0.0, 0.89},
-                     {"torus", 0.074, 0.116, 0.61, 0.15, 0.0, 0.0, 1.95}},
+  // Sphere 0.054 / 0.057, torus 0.051 / 0.091 on k (0.071 / 0.072 and 0.067 / 0.105 without
+  // the quartic check and the smoothing).
+  expectNoisyWithin({{"ellipsoid", 0.067, 0.094, 0.28, 0.39, 1.0, 0.0, 10.9},
+                     {"monge", 0.102, 0.154, 0.70, 0.44, 1.0, 0.0, 15.7},
+                     {"sphere", 0.059, 0.063, 0.212, 0.205, 0.0, 0.0, 0.89},
+                     {"torus", 0.057, 0.100, 0.60, 0.145, 0.0, 0.0, 2.35}},
                     cs, "(curv scale)", "(curv, plain LS)");
 }
 
@@ -208,8 +220,15 @@ namespace {
 // k_max up and k_min down by a random amount that is part of the variance: one common bias,
 // that of the mean curvature, is removed from both. (The torus is left out: its bias varies
 // along the tube, default path measured/predicted 2.5 on k_max.)
-// Measured / predicted (k_max, k_min), seed 11: cylinder default 1.12 / 1.11, curvature_scale
-// 0.95 / 0.99; sphere default 1.14 / 1.23, curvature_scale 1.03 / 1.05. The default path sits
+// The default path now ends with the shape-operator smoothing (JetParams::smoothing_neighbors),
+// which keeps the fits' sigma: an upper bound there (the averaged fits share most samples, so
+// the gain is not modelled). So the fits' own calibration is checked with the smoothing off
+// ("fits", [0.8, 1.3]) and the default only for being an upper bound that is not loose by more
+// than 1 / 0.6 ([0.6, 1.0]). Measured / predicted (k_max, k_min), seed 11: cylinder default
+// 0.72 / 0.89, fits (curvature path with the quartic check, no smoothing) see the test output;
+// sphere default 0.77 / 0.81.
+// Before the smoothing: cylinder default 1.12 / 1.11, curvature_scale
+// 0.95 / 0.99; sphere default 1.14 / 1.23, curvature_scale 1.03 / 1.05. The default path sat
 // higher because its K follows the local noise estimate, which varies from point to point, and
 // with K the bias (the unmodelled quartic of the circle): some bias variation is in the spread.
 // Without outliers and at noise 0.1 and 0.4 (per-component bias) the cylinder stays within
@@ -263,15 +282,17 @@ double sigmaRatio(const std::string& surface, bool umbilic, const crest::Curvatu
 TEST(JetSigma, PredictedSigmaMatchesMeasuredSpread) {
   crest::CurvatureParams def, cs;
   cs.jet.curvature_scale = true;
+  cs.jet.smoothing_neighbors = 0;
   for (const char* surface : {"cylinder", "sphere"})
     for (int path = 0; path < 2; ++path) {
       double ratio[2];
       const int n = sigmaRatio(surface, std::string(surface) == "sphere", path ? cs : def,
-                               path ? "curvature_scale" : "default", ratio);
+                               path ? "fits" : "default", ratio);
       EXPECT_GT(n, 4000) << surface;
+      const double lo = path ? 0.8 : 0.6, hi = path ? 1.3 : 1.0;
       for (int a = 0; a < 2; ++a) {
-        EXPECT_GT(ratio[a], 0.8) << surface << " path " << path << (a ? " k_min" : " k_max");
-        EXPECT_LT(ratio[a], 1.3) << surface << " path " << path << (a ? " k_min" : " k_max");
+        EXPECT_GT(ratio[a], lo) << surface << " path " << path << (a ? " k_min" : " k_max");
+        EXPECT_LT(ratio[a], hi) << surface << " path " << path << (a ? " k_min" : " k_max");
       }
     }
 }

@@ -174,6 +174,45 @@ struct JetParams {
   /// spans most of a radius of curvature the curvature varies too and the circle overshoots.
   int circle_iterations = 1;
   double circle_clip = 0.6;
+  /// curvature_scale: quartic check of the quadratic k (quartic_neighbors 0 = off). At the
+  /// noise that needs the curvature-adapted scale the quadratic's k is biased wherever the
+  /// curvature varies across the neighbourhood (5k Monge bumps, 0.2 x spacing: k_max -0.27 at
+  /// |k| 2-3, the bump tops flattened), while a degree-4 fit on quartic_neighbors samples is
+  /// unbiased there but noisier, and biased itself where that neighbourhood wraps around (the
+  /// ellipsoid's tips, k 4.2 over radius 0.58). Per principal curvature, the quartic's k along
+  /// the stored direction replaces the quadratic's when (1) they differ by more than
+  /// quartic_gate x the quartic's predicted sigma (a Hausman-style test: the quadratic is biased)
+  /// and (2) a degree-4 fit on half as many samples agrees with it within quartic_consistency x
+  /// the predicted sigma of their difference (nested fits: sigma_half^2 - sigma^2), i.e. the
+  /// quartic is not biased itself. Measured (5k, 0.2 x spacing + 2 % outliers, gates 2 / 1.5
+  /// the best of 1-4 / 1.5-2): see smoothing_neighbors for the figures with both.
+  int quartic_neighbors = 400;
+  double quartic_gate = 2.0;
+  double quartic_consistency = 1.5;
+  /// curvature_scale: after the refits each point's shape operator is replaced by the weighted
+  /// mean of those of itself and its smoothing_neighbors nearest graph neighbours (0 = off),
+  /// each rotated into the point's tangent plane by the minimal rotation between the normals
+  /// (neighbours whose normal is more than 60 degrees off, or invalid, left out), weights
+  /// exp(-2 d^2 / d_M^2) (d_M the distance of the farthest one) / (sigma_k_max^2 +
+  /// sigma_k_min^2), the fits' own noise. The refits' k errors at this noise are mostly
+  /// variance (the spread matches the predicted sigma_k), and neighbouring fits, though they
+  /// share most samples, do not share all of it. Measured, 5k, 0.2 x spacing + 2 % outliers
+  /// (k_max / k_min relative L2; tests/test_jet_accuracy): curvature path alone ellipsoid
+  /// 0.068 / 0.099, Monge 0.130 / 0.184; + quartic check 0.077 / 0.106, 0.095 / 0.146;
+  /// + smoothing over 8 / 16 / 24 / 32 neighbours 0.066 / 0.091, 0.061 / 0.085, 0.058 / 0.081,
+  /// 0.056 / 0.077 (ellipsoid) and 0.089 / 0.140, 0.093 / 0.140, 0.099 / 0.142, 0.105 / 0.145
+  /// (Monge); smoothing alone hurts the Monge (16: 0.144 / 0.191), whose quadratic k is biased.
+  /// 16 is the compromise. sigma_k_max / sigma_k_min stay those of the fits (an upper bound of
+  /// the smoothed field's noise: the fits' errors are correlated, so the gain is not modelled).
+  /// Only on clouds noisier than smoothing_noise_threshold (the cloud noise ratio of
+  /// noisy_scale Auto, ~ sigma / spacing; 0.2 x spacing reads 0.17): at low noise the refits' k
+  /// errors are bias, which the smoothing spreads (Monge, 0.01 / 0.03 x spacing: 0.048 / 0.059
+  /// -> 0.069 / 0.080 and 0.049 / 0.057 -> 0.084 / 0.098 with it), while the quartic check alone
+  /// helps there too (0.059 / 0.068 -> 0.048 / 0.059, 0.071 / 0.087 -> 0.049 / 0.057; ellipsoid
+  /// 0.037 / 0.038 -> 0.036 / 0.030, 0.044 / 0.049 -> 0.040 / 0.039). 0.05: the threshold of the
+  /// extremality post-pass (CurvatureParams::extremality_mode).
+  int smoothing_neighbors = 16;
+  double smoothing_noise_threshold = 0.05;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 
