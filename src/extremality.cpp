@@ -31,6 +31,8 @@ void ExtremalityParams::validate() const {
   req(input_weight_max >= 0.0 && input_weight_max <= 1.0, "input_weight_max", "in [0, 1]");
   req(input_weight_min >= 0.0 && input_weight_min <= 1.0, "input_weight_min", "in [0, 1]");
   req(max_samples >= min_samples, "max_samples", ">= min_samples");
+  req(normal_limit >= 0.0 && normal_limit < 3.15, "normal_limit", "in [0, pi]");
+  req(feature_fraction >= 0.0 && feature_fraction <= 1.0, "feature_fraction", "in [0, 1]");
 }
 
 const char* toString(ExtremalityMode m) {
@@ -61,6 +63,7 @@ const char* toString(ExtremalitySource s) {
     case ExtremalitySource::NearUmbilic: return "near_umbilic";
     case ExtremalitySource::TooFewSamples: return "too_few_samples";
     case ExtremalitySource::FitFailed: return "fit_failed";
+    case ExtremalitySource::NearFeature: return "near_feature";
   }
   return "unknown";
 }
@@ -172,6 +175,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
   std::vector<float> nn(n, std::numeric_limits<float>::quiet_NaN());
   for (int i = 0; i < n; ++i)
     if (graph.degree(i) > 0) nn[i] = std::sqrt(graph.sqDistBegin(i)[0]);
+  const float normal_cos = params.normal_limit > 0.0 ? static_cast<float>(std::cos(params.normal_limit)) : 0.0f;
   const int nt = detail::resolveThreads(threads);
 #pragma omp parallel num_threads(nt)
   {
@@ -216,6 +220,8 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         gen = 1;
       }
       ring.clear();
+      int walked = 0;  // points walked through
+      int cut = 0;  // samples inside the radius and the bending ellipse dropped by normal_limit
       ring.push_back({0.0, 0.0, 1.0, {k1, k2}, {s1, s2}, 0.0});
       stamp[i] = gen;
       frontier.assign(1, i);
@@ -229,24 +235,39 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
             const Eigen::Vector3d d = points.col(j).cast<double>() - p;
             const double d2 = d.squaredNorm();
             if (!(d2 <= R2)) continue;
+            const double u = d.dot(tu) / R, v = d.dot(tv) / R;
+            const bool inside = (bu * u) * (bu * u) + (bv * v) * (bv * v) <= 1.0;  // the bending ellipse
+            // A fold or a sharp edge: a sample whose normal has turned by more than normal_limit
+            // although the bending ellipse (from p's own k) holds it is not reached through.
+            if (normal_cos > 0.0f && field.valid(j) && !(field.normal.col(j).dot(np) >= normal_cos)) {
+              if (inside) ++cut;
+              continue;
+            }
             next.push_back(j);
             if (!field.valid(j) || !std::isfinite(field.k_max[j]) || !std::isfinite(field.k_min[j])) continue;
             if (field.normal.col(j).dot(np) <= 0.0f) continue;  // the other side of a sheet, or an outlier
-            const double u = d.dot(tu) / R, v = d.dot(tv) / R;
-            const double bend = (bu * u) * (bu * u) + (bv * v) * (bv * v);
-            if (bend > 1.0) continue;
+            if (!inside) continue;
             const double w = ks > 0.0 ? std::exp(-0.5 * d2 / (ks * ks * R2)) : 1.0;
             ring.push_back({u, v, w, {field.k_max[j], field.k_min[j]},
                             {field.sigma_k_max[j], field.sigma_k_min[j]}, d2});
           }
         }
+        walked += static_cast<int>(next.size());
         frontier.swap(next);
+        // A sparse point, e.g. an outlier, has a spacing, and so a radius, far larger than the
+        // surface's: it must not walk the cloud (at 300k noisy samples the 2 % outliers made the
+        // pass cost 0.9x the whole run). A surface point walks ~ its ring, far below this.
+        if (walked >= 4 * params.max_samples) break;
       }
       // Nearest first (the centre has distance 0), so the sums, and the max_samples cut, do not
       // depend on the point labels or the graph's row order.
       std::sort(ring.begin(), ring.end(), [](const Sample& a, const Sample& b) {
         return a.d2 != b.d2 ? a.d2 < b.d2 : (a.u != b.u ? a.u < b.u : a.v < b.v);
       });
+      if (params.feature_fraction > 0.0 && cut > params.feature_fraction * static_cast<double>(ring.size())) {
+        keep(ExtremalitySource::NearFeature);
+        continue;
+      }
       if (static_cast<int>(ring.size()) > params.max_samples) ring.resize(params.max_samples);
       if (static_cast<int>(ring.size()) < params.min_samples) {
         keep(ExtremalitySource::TooFewSamples);

@@ -63,19 +63,21 @@ double signedRel(const Exact& x, const crest::ExtremalityResult& r, bool max_dir
 }
 
 // Ellipsoid (1.5, 1, 0.6), 5,000 samples, exact k and t: the gradient of k along t is e, sign
-// included. Measured: e_max 0.174, e_min 0.126 (the bias of a plane over a 16-spacing ring on
-// which k is not linear; radius 8: 0.131 / 0.073). Near-umbilic points keep their input e.
+// included. Measured: e_max 0.165, e_min 0.127 (the bias of a plane over a 16-spacing ring on
+// which k is not linear; radius 8: 0.130 / 0.073). Near-umbilic points keep their input e, and
+// so do ~120 points near the tight rim whose ring the feature cut (normal_limit) shortens.
 TEST(Extremality, EllipsoidExactCurvatureGivesExactExtremalities) {
   const Exact x = exactField("ellipsoid", 5000);
   const crest::ExtremalityResult r = crest::estimateExtremalities(x.s.points, x.field, x.graph);
   const double emax = signedRel(x, r, true), emin = signedRel(x, r, false);
   const int grad = r.countFrom(crest::ExtremalitySource::Gradient), umb = r.countFrom(crest::ExtremalitySource::NearUmbilic);
-  std::printf("ellipsoid exact k: signed rel L2 e_max %.4f e_min %.4f; gradient %d, near-umbilic %d\n", emax, emin, grad,
-              umb);
-  EXPECT_LE(emax, 0.19);
+  const int feature = r.countFrom(crest::ExtremalitySource::NearFeature);
+  std::printf("ellipsoid exact k: signed rel L2 e_max %.4f e_min %.4f; gradient %d, near-umbilic %d, near-feature %d\n",
+              emax, emin, grad, umb, feature);
+  EXPECT_LE(emax, 0.18);
   EXPECT_LE(emin, 0.14);
-  EXPECT_GE(grad, 4950);
-  EXPECT_EQ(grad + umb, 5000);
+  EXPECT_GE(grad, 4850);  // measured 4878
+  EXPECT_EQ(grad + umb + feature, 5000);
   // A finer ring has less bias (it is the curvature of k over the ring).
   crest::ExtremalityParams fine;
   fine.radius_factor = 8;
@@ -130,7 +132,7 @@ TEST(Extremality, SignFollowsDirection) {
     EXPECT_NEAR(b.e_min[i], s * a.e_min[i], 1e-4f * (1.0f + std::abs(a.e_min[i]))) << i;
     ++checked;
   }
-  EXPECT_GT(checked, 2900);
+  EXPECT_GT(checked, 2700);  // measured 2743 (the rest near-umbilic or near the rim: NearFeature)
 }
 
 // Sphere: umbilic everywhere, t undefined: every point keeps its input e (here NaN and 0.25),
@@ -193,7 +195,7 @@ AutoAndOff autoAndOff(const char* surface, double noise, double outliers) {
 }
 
 // The pipeline hook on the issue-3 noisy case (0.2 x spacing + 2 % outliers, 5k ellipsoid):
-// Auto turns the post-pass on and |e| falls from the jets' 0.58 / 0.71 to 0.27 / 0.35; k, t and
+// Auto turns the post-pass on and |e| falls from the jets' 0.58 / 0.71 to 0.32 / 0.39; k, t and
 // everything else are the jets' bit for bit; 1 and 2 threads agree bit for bit.
 TEST(ExtremalityPipeline, NoisyEllipsoidAutoBeatsJetExtremalities) {
   const AutoAndOff r = autoAndOff("ellipsoid", 0.2, 0.02);
@@ -204,8 +206,8 @@ TEST(ExtremalityPipeline, NoisyEllipsoidAutoBeatsJetExtremalities) {
   crest_test::printMetrics("ellipsoid noisy auto", ma);
   crest_test::printMetrics("ellipsoid noisy jet e", mb);
   EXPECT_EQ(ma.invalid, 0);
-  EXPECT_LE(ma.e_max, 0.30);  // measured + ~10 %; issue 3 bar 0.4
-  EXPECT_LE(ma.e_min, 0.39);
+  EXPECT_LE(ma.e_max, 0.35);  // measured 0.315 + ~10 %; issue 3 bar 0.4
+  EXPECT_LE(ma.e_min, 0.40);  // the bar (measured 0.390)
   EXPECT_LE(ma.e_max, 0.6 * mb.e_max);
   EXPECT_LE(ma.e_min, 0.6 * mb.e_min);
   ASSERT_EQ(a.field.quality, b.field.quality);
@@ -306,6 +308,76 @@ TEST(ExtremalityPipeline, PclClassModeMatchesComputeCurvature) {
   }
   EXPECT_EQ(k_moved, 0);
   EXPECT_GE(e_moved, 2000);  // the gradient e replaces the jets' at most points
+}
+
+}  // namespace
+
+namespace {
+
+// A sharp edge: face A (z = 0, x in [-1, 0]) meets face B (going down from x = 0 at 45 deg, so
+// the normals differ by 45 deg, less than the obtuse-normal test drops), y in [-1, 1]. Exact
+// synthetic fields: on A k_max = 2 + x / 2 along t_max = x (e_max = 1/2), on B k_max = 5 (e = 0),
+// k_min = 0 on both. Without the feature cut the rings of A's points near the edge run onto B
+// and take its step of k into the slope; with it (defaults: normal_limit 0.6 rad) no B sample
+// enters an A ring, so every gradient e on A is the exact 1/2 and on B the exact 0, and the
+// points next to the edge, whose ring the cut shortens most, keep their input e (NearFeature).
+TEST(Extremality, SharpEdgeIsNotCrossed) {
+  const int n = 6000;
+  const float c = std::sqrt(0.5f);
+  Eigen::Matrix3Xf pts(3, n);
+  crest::CurvatureField f;
+  f.resize(n, crest::EstimateQuality::Ok);
+  std::uint64_t state = 12345;
+  auto uniform = [&state]() {  // splitmix64: the same samples on every platform
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return float((z ^ (z >> 31)) >> 40) / float(1ull << 24);
+  };
+  for (int i = 0; i < n; ++i) {
+    const float s = uniform(), y = 2.0f * uniform() - 1.0f;
+    const bool a = i % 2 == 0;
+    pts.col(i) = a ? Eigen::Vector3f(-s, y, 0.0f) : Eigen::Vector3f(c * s, y, -c * s);
+    f.normal.col(i) = a ? Eigen::Vector3f(0, 0, 1) : Eigen::Vector3f(c, 0, c);
+    f.t_max.col(i) = a ? Eigen::Vector3f(1, 0, 0) : Eigen::Vector3f(c, 0, -c);
+    f.t_min.col(i) = Eigen::Vector3f(0, 1, 0);
+    f.k_max[i] = a ? 2.0f - 0.5f * s : 5.0f;
+    f.k_min[i] = 0.0f;
+  }
+  f.e_max.setConstant(7.0f);  // the input e: kept where the gradient is not taken
+  f.e_min.setConstant(7.0f);
+  f.residual.setZero();
+  const crest::NeighborGraph g = crest::buildNeighborGraph(pts, crest::NeighborhoodParams::knn(20), 1);
+  crest::ExtremalityParams old;
+  old.normal_limit = 0.0;
+  old.feature_fraction = 0.0;
+  const crest::ExtremalityResult r = crest::estimateExtremalities(pts, f, g), o = crest::estimateExtremalities(pts, f, g, old);
+  double worst = 0.0, old_err = 0.0;
+  int near_edge = 0, kept = 0, grad_a = 0;
+  for (int i = 0; i < n; ++i) {
+    const bool a = i % 2 == 0;
+    const double exact = a ? 0.5 : 0.0;
+    if (r.source[i] == static_cast<std::uint8_t>(crest::ExtremalitySource::Gradient)) {
+      worst = std::max(worst, std::abs(r.e_max[i] - exact));
+      grad_a += a;
+    } else {
+      EXPECT_EQ(r.source[i], static_cast<std::uint8_t>(crest::ExtremalitySource::NearFeature)) << i;
+      EXPECT_EQ(r.e_max[i], 7.0f) << i;
+      ++kept;
+    }
+    if (a && pts(0, i) > -0.02f) {  // within ~1.5 spacings of the edge
+      ++near_edge;
+      old_err = std::max(old_err, std::abs(o.e_max[i] - exact));
+      EXPECT_EQ(r.source[i], static_cast<std::uint8_t>(crest::ExtremalitySource::NearFeature)) << i;
+    }
+  }
+  std::printf("sharp edge: worst gradient |e_max - exact| %.2e (without the cut %.3f next to the edge); kept %d, "
+              "gradient on A %d of %d, %d points next to the edge\n",
+              worst, old_err, kept, grad_a, n / 2, near_edge);
+  EXPECT_LE(worst, 1e-3);
+  EXPECT_GE(old_err, 1.0);  // the step of k (2 -> 5) leaks into the slope without the cut
+  EXPECT_GE(near_edge, 40);
+  EXPECT_GE(grad_a, n / 2 * 8 / 10);
 }
 
 }  // namespace

@@ -48,6 +48,17 @@ namespace crest {
 // over a ring on which k is not linear. 20k crest lines (tests/test_crest_lines_accuracy),
 // noisy Monge P / R: jet e 0.73 / 0.27; R 12 0.63 / 0.28, R 14-18 0.78-0.92 / 0.44-0.64,
 // R 20 0.98 / 0.23, R 24 0.85 / 0.16; noisy ellipsoid 0.97 / 0.97 at R 16 (jet e 0.99 / 0.99).
+// Per-point rings, measured and dropped (5k |e| ellipsoid / Monge, 20k noisy Monge crest P / R,
+// all with the feature cut of normal_limit 0.6): nested rings R, R / sqrt 2, ... with an
+// intersection of confidence intervals (Lepski / ICI) bring Monge |e_min| to 0.36-0.40 and
+// part_scan to 26-35 lines, but the crest lines fall (4 rings, residual sandwich errors x 5:
+// 0.758 / 0.701; 3 rings, errors sigma_k / ring size: 0.835 / 0.659; 2 rings: 0.848 / 0.732;
+// bar 0.75 / 0.75) and cost 1.5-3x. A cubic fit of k taken where its slope departs from the
+// plane's by more than 4 sigma_k: ellipsoid 0.26 / 0.36, Monge 0.52 / 0.35 (|e_min| bar met,
+// |e_max| not), but part_scan 62 lines (the cubic follows the blurred steps at fillets) and
+// 2-3x the cost. The Monge |e_max| error is mostly the plane's bias at R 16 (with the exact k
+// the same fit reads 0.52 / 0.35; R 8 0.32 / 0.16), but a smaller ring pays in the noise of the
+// jets' k (R 8: 0.68 / 0.34), whose errors are smooth over the jets' wide neighbourhoods.
 struct ExtremalityParams {
   /// Ring radius in units of the local sample spacing (mean nearest-neighbour distance over the
   /// point and its graph neighbours): 16, the crest-line optimum above and between the |e|
@@ -93,6 +104,26 @@ struct ExtremalityParams {
   int min_samples = 12;
   /// At most this many ring samples, the nearest.
   int max_samples = 1500;
+  /// Feature cut (radians; 0 = off): ring samples whose normal turns from p's by more than this
+  /// are dropped and not walked through. The bending ellipse uses p's own k, which is ~0 on a
+  /// flat face next to a fillet or a sharp edge: without this cut the ring runs over the edge
+  /// onto the next face, whose samples fold onto the tangent plane (data/part_scan.ply, 60k,
+  /// noise 0.15 x spacing: 56 lines, 47 ridges / 9 valleys, length 21.8, many short pieces and
+  /// a doubled slot line; with the cut at 0.6: 30 lines, 26 / 4; --extremality off: 22, 18 / 4,
+  /// length 20.3). On smooth surfaces the ellipse binds first: 0.4-1.0 leave the 20k noisy
+  /// Monge crest lines (P / R 0.884 / 0.788) and the 5k |e| below (+-0.01) unchanged.
+  double normal_limit = 0.6;
+  /// Points whose ring loses more than this fraction of its size to normal_limit inside the
+  /// bending ellipse keep their input e (NearFeature; 0 = off): next to an edge k is far from
+  /// linear over the ring (a blurred step), the slope of a one-sided ring is an extrapolation,
+  /// and the jets' own e gave the clean part_scan lines. part_scan with normal_limit 0.6:
+  /// fraction 0.1 22 lines (18 / 4, length 20.1), 0.2 23 (18 / 5, 19.7), 0.3 31 (26 / 5),
+  /// off 30. Smooth surfaces lose a few rim points to it: 5k noisy ellipsoid |e| 0.28 / 0.35
+  /// (off) -> 0.32 / 0.39 at 0.2 (0.1: 0.41 / 0.52, past the issue-3 bar 0.4; 0.3: 0.28 / 0.35);
+  /// Monge 5k and the 20k crest lines (Monge 0.884 / 0.788, ellipsoid 0.973 / 0.970) do not
+  /// move. normal_limit 0.8 or 1.0 with 0.2 keep the ellipsoid at 0.28 / 0.35 but part_scan
+  /// at 29-31 lines.
+  double feature_fraction = 0.2;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
@@ -114,6 +145,7 @@ enum class ExtremalitySource : std::uint8_t {
   NearUmbilic = 2,    ///< t (and e) undefined: the input e kept
   TooFewSamples = 3,  ///< ring too small: the input e kept
   FitFailed = 4,      ///< singular ring (e.g. all samples on a line): the input e kept
+  NearFeature = 5,    ///< a sharp edge or fillet cuts the ring (feature_fraction): the input e kept
 };
 const char* toString(ExtremalitySource s);
 
