@@ -11,6 +11,7 @@
 
 #include <omp.h>
 #include "detail/focal_kernels.h"  // medianNoiseRatio
+#include "detail/ring_radius.h"
 #include "detail/threads.h"
 
 namespace crest {
@@ -172,9 +173,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
   out.source.assign(n, static_cast<std::uint8_t>(ExtremalitySource::Invalid));
   // Nearest-neighbour distance per point: its mean over a point and its graph neighbours is the
   // local spacing the radius is measured in (density varies across scans).
-  std::vector<float> nn(n, std::numeric_limits<float>::quiet_NaN());
-  for (int i = 0; i < n; ++i)
-    if (graph.degree(i) > 0) nn[i] = std::sqrt(graph.sqDistBegin(i)[0]);
+  const std::vector<float> nn = detail::nearestDistances(graph);
   const float normal_cos = params.normal_limit > 0.0 ? static_cast<float>(std::cos(params.normal_limit)) : 0.0f;
   const int nt = detail::resolveThreads(threads);
 #pragma omp parallel num_threads(nt)
@@ -196,16 +195,11 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         keep(ExtremalitySource::NearUmbilic);
         continue;
       }
-      double sp = 0.0;
-      int cnt = 0;
-      if (std::isfinite(nn[i])) sp += nn[i], ++cnt;
-      for (const int* j = graph.begin(i); j != graph.end(i); ++j)
-        if (std::isfinite(nn[*j])) sp += nn[*j], ++cnt;
-      if (cnt == 0) {
+      const double R = detail::ringRadius(graph, nn, i, params.radius_factor);
+      if (!std::isfinite(R)) {
         keep(ExtremalitySource::TooFewSamples);
         continue;
       }
-      const double R = params.radius_factor * sp / cnt;
       const double R2 = R * R;
       const Eigen::Vector3d p = points.col(i).cast<double>();
       const Eigen::Vector3d tu = field.t_max.col(i).cast<double>(), tv = field.t_min.col(i).cast<double>();

@@ -1,6 +1,7 @@
 // What computeCurvature does with the PCL path's inputs (detail/pipeline_input.h): given normals
 // as guesses with their holes filled, and the jets and the post-pass on a subset.
 #include "detail/pipeline_input.h"
+#include "detail/ring_radius.h"
 
 #include "detail/threads.h"
 
@@ -104,12 +105,9 @@ CurvatureField estimateJetsOnSubset(const Eigen::Matrix3Xf& points, const Neighb
 std::vector<int> extremalityRings(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                   const std::vector<int>& only, const ExtremalityParams& params, int threads) {
   const int n = static_cast<int>(points.cols());
-  // estimateExtremalities' local spacing: the mean nearest-neighbour distance over a point and
-  // its graph neighbours, in the same float / double steps; the radius gets a hair of margin
-  // (a superset costs a few jets, never a bit of the result).
-  std::vector<float> nn(n, std::numeric_limits<float>::quiet_NaN());
-  for (int i = 0; i < n; ++i)
-    if (graph.degree(i) > 0) nn[i] = std::sqrt(graph.sqDistBegin(i)[0]);
+  // estimateExtremalities' radius (detail::ringRadius) with a hair of margin: a superset costs
+  // a few jets, never a bit of the result.
+  const std::vector<float> nn = nearestDistances(graph);
   const int nt = resolveThreads(threads);
   const int m = static_cast<int>(only.size());
   std::vector<std::vector<char>> found(nt);  // per thread: in some ring
@@ -123,13 +121,8 @@ std::vector<int> extremalityRings(const Eigen::Matrix3Xf& points, const Neighbor
 #pragma omp for schedule(dynamic, 256)
     for (int t = 0; t < m; ++t) {
       const int i = only[t];
-      double sp = 0.0;
-      int cnt = 0;
-      if (std::isfinite(nn[i])) sp += nn[i], ++cnt;
-      for (const int* j = graph.begin(i); j != graph.end(i); ++j)
-        if (std::isfinite(nn[*j])) sp += nn[*j], ++cnt;
-      if (cnt == 0 || !points.col(i).allFinite()) continue;
-      const double R = params.radius_factor * sp / cnt * (1.0 + 1e-6);
+      const double R = ringRadius(graph, nn, i, params.radius_factor) * (1.0 + 1e-6);
+      if (!std::isfinite(R) || !points.col(i).allFinite()) continue;
       const Eigen::Vector3d p = points.col(i).cast<double>();
       if (++gen == 0) {
         std::fill(stamp.begin(), stamp.end(), 0u);
