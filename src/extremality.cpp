@@ -11,6 +11,7 @@
 
 #include <omp.h>
 #include "detail/focal_kernels.h"  // medianNoiseRatio
+#include "detail/jet_kernel.h"  // selectOrderStatistics
 #include "detail/ring_radius.h"
 #include "detail/threads.h"
 
@@ -77,16 +78,96 @@ namespace {
 
 constexpr double kTukey = 4.685;
 
-// One ring sample: tangent coordinates in units of the radius, spatial weight, k and sigma_k.
-struct Sample {
-  double u, v, w, k[2], s[2], d2;
+// The ring in structure-of-arrays form, nearest first: tangent coordinates in units of the
+// radius, spatial weight, k and sigma_k per axis (0: max, 1: min). Kept per thread: no per-point
+// allocation once the buffers have grown to the largest ring.
+struct Ring {
+  std::vector<double> u, v, w, k[2], s[2];
+  int size() const { return static_cast<int>(u.size()); }
+  void resize(int n) {
+    for (std::vector<double>* a : {&u, &v, &w, &k[0], &k[1], &s[0], &s[1]}) a->resize(n);
+  }
 };
 
-double median(std::vector<double>& x) {
+// What the walk reads of a point, in one 44-byte record (see estimateExtremalities).
+struct WalkPoint {
+  float x[3], n[3], k[2], s[2];
+  bool valid, usable;  // estimated; and with finite k (can be a ring sample)
+};
+
+// A sample as the walk finds it, and its sort key (distance, then the tangent coordinates, then
+// the walk's order: the sums, and the max_samples cut, do not depend on the point labels or the
+// graph's row order; the last key only orders exact duplicates).
+struct Found {
+  double d2, u, v;
+  float k[2], s[2];
+};
+struct Key {
+  double d2;
+  int idx;
+};
+
+// The median as the old nth_element pick (the (size / 2)-th smallest), found from a band around
+// `hint` (the same median of the thread's previous ring: Morton neighbours have similar rings);
+// the value does not depend on the hint (detail::selectOrderStatistics). hint is updated.
+double median(std::vector<double>& x, double& hint, std::vector<double>& band) {
   if (x.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t m = x.size() / 2;
-  std::nth_element(x.begin(), x.begin() + m, x.end());
-  return x[m];
+  double m = 0.0, unused = 0.0;
+  detail::selectOrderStatistics(x.data(), static_cast<int>(x.size()), static_cast<int>(x.size() / 2), false, hint,
+                                band, m, unused);
+  hint = m;
+  return m;
+}
+
+// Sorts keys by `before` (distance first) for keys whose distances lie in [0, max]: a counting
+// sort into size() buckets of equal distance span (the ring is 2-D, so the squared distances are
+// ~uniform and the buckets hold ~1 key each), then an insertion sort that only moves keys within
+// their bucket. The bucket index is monotone in the distance, so the order is the comparator's
+// total order, exactly what std::sort gives; a crowded bucket falls back to std::sort.
+template <class Before>
+void sortNearestFirst(std::vector<Key>& keys, std::vector<Key>& tmp, std::vector<int>& count, const Before& before) {
+  const int n = static_cast<int>(keys.size());
+  double top = 0.0;
+  for (const Key& k : keys) top = std::max(top, k.d2);
+  if (n < 32 || !(top > 0.0)) {
+    std::sort(keys.begin(), keys.end(), before);
+    return;
+  }
+  const double scale = n / top;
+  auto bucket = [&](double d2) { return std::min(n - 1, static_cast<int>(d2 * scale)); };
+  count.assign(n + 1, 0);
+  int crowded = 0;
+  for (const Key& k : keys) crowded = std::max(crowded, ++count[bucket(k.d2) + 1]);
+  if (crowded > 16) {
+    std::sort(keys.begin(), keys.end(), before);
+    return;
+  }
+  for (int b = 0; b < n; ++b) count[b + 1] += count[b];
+  tmp.resize(n);
+  for (const Key& k : keys) tmp[count[bucket(k.d2)]++] = k;
+  for (int j = 1; j < n; ++j) {
+    const Key x = tmp[j];
+    int q = j;
+    for (; q > 0 && before(x, tmp[q - 1]); --q) tmp[q] = tmp[q - 1];
+    tmp[q] = x;
+  }
+  keys.swap(tmp);
+}
+
+// Monomials 1, u, v (, u^2, u v, v^2) of the degree-1 (M = 3) or degree-2 (M = 6) model.
+template <int M>
+inline void monomials(double u, double v, double* r) {
+  r[0] = 1.0, r[1] = u, r[2] = v;
+  if (M == 6) r[3] = u * u, r[4] = u * v, r[5] = v * v;
+}
+
+// r . c summed in the order Eigen 3.4's SSE2 reduction of a dynamic-size dot product takes
+// (two-double packets, then the tail), which the fit used before it was written out: same bits
+// as before on the default x86-64 build (any fixed order keeps the result thread-independent).
+template <int M>
+inline double dotInEigenOrder(const double* r, const double* c) {
+  if (M == 3) return (r[0] * c[0] + r[1] * c[1]) + r[2] * c[2];
+  return ((r[0] * c[0] + r[2] * c[2]) + r[4] * c[4]) + ((r[1] * c[1] + r[3] * c[3]) + r[5] * c[5]);
 }
 
 // Weighted least squares of k[a](u, v) over the ring (degree 1: 3 unknowns, 2: 6) with IRLS;
@@ -94,24 +175,37 @@ double median(std::vector<double>& x) {
 // if the system is singular.
 class GradientFit {
  public:
-  double fit(const std::vector<Sample>& ring, int a, const ExtremalityParams& prm) {
-    const int m = prm.degree == 1 ? 3 : 6;
-    const int n = static_cast<int>(ring.size());
+  double fit(const Ring& ring, int a, const ExtremalityParams& prm) {
+    return prm.degree == 1 ? fitDegree<3>(ring, a, prm) : fitDegree<6>(ring, a, prm);
+  }
+
+ private:
+  template <int M>
+  double fitDegree(const Ring& ring, int a, const ExtremalityParams& prm) {
+    const int n = ring.size();
+    const double* U = ring.u.data();
+    const double* V = ring.v.data();
+    const double* K = ring.k[a].data();
+    const double* S = ring.s[a].data();
     base_.resize(n);
     w_.resize(n);
     // Sigma weights: floored at a fraction of the ring's median sigma so the few best-fitted
     // neighbours cannot take over (and clean data, where sigma_k is a tiny model-error proxy,
     // stays close to uniform).
-    sig_.clear();
+    sig_.resize(n);
+    int ns = 0;
     if (prm.sigma_weights)
-      for (const Sample& s : ring)
-        if (std::isfinite(s.s[a]) && s.s[a] > 0.0) sig_.push_back(s.s[a]);
-    const bool use_sigma = prm.sigma_weights && sig_.size() * 2 >= ring.size();
-    const double floor = use_sigma ? prm.sigma_floor * median(sig_) : 0.0;
+      for (int j = 0; j < n; ++j) {
+        sig_[ns] = S[j];
+        ns += std::isfinite(S[j]) && S[j] > 0.0;
+      }
+    sig_.resize(ns);
+    const bool use_sigma = prm.sigma_weights && ns * 2 >= n;
+    const double floor = use_sigma ? prm.sigma_floor * median(sig_, sig_hint_[a], band_) : 0.0;
     for (int j = 0; j < n; ++j) {
-      double w = ring[j].w;
+      double w = ring.w[j];
       if (use_sigma) {
-        const double s = std::isfinite(ring[j].s[a]) ? std::max(ring[j].s[a], floor) : std::numeric_limits<double>::infinity();
+        const double s = std::isfinite(S[j]) ? std::max(S[j], floor) : std::numeric_limits<double>::infinity();
         w = s > 0.0 ? w / (s * s) : w;
         if (!std::isfinite(s)) w = 0.0;
       }
@@ -119,28 +213,45 @@ class GradientFit {
       w_[j] = w;
     }
     Eigen::Matrix<double, 6, 1> c;
+    double r[M];
     for (int it = 0; it <= prm.robust_iterations; ++it) {
-      Eigen::Matrix<double, 6, 6> A = Eigen::Matrix<double, 6, 6>::Zero();
-      Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+      // The normal equations, each entry summed nearest sample first: A(p, q) += (w r_p) r_q,
+      // b(p) += (w k) r_p, as the Eigen expressions this replaced evaluated them.
+      double A[M][M] = {}, b[M] = {};
       for (int j = 0; j < n; ++j) {
-        if (!(w_[j] > 0.0)) continue;
-        const auto r = row(ring[j]);
-        A.topLeftCorner(m, m).noalias() += w_[j] * r.head(m) * r.head(m).transpose();
-        b.head(m).noalias() += w_[j] * ring[j].k[a] * r.head(m);
+        const double wj = w_[j];
+        if (!(wj > 0.0)) continue;
+        monomials<M>(U[j], V[j], r);
+        double wr[M];
+        for (int p = 0; p < M; ++p) wr[p] = wj * r[p];
+        for (int q = 0; q < M; ++q)
+          for (int p = 0; p < M; ++p) A[q][p] += wr[p] * r[q];
+        const double wk = wj * K[j];
+        for (int p = 0; p < M; ++p) b[p] += wk * r[p];
       }
-      const Eigen::LDLT<Eigen::MatrixXd> ldlt(A.topLeftCorner(m, m));
+      Eigen::Matrix<double, 6, 6> Am = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> bm = Eigen::Matrix<double, 6, 1>::Zero();
+      for (int q = 0; q < M; ++q) {
+        bm(q) = b[q];
+        for (int p = 0; p < M; ++p) Am(p, q) = A[q][p];
+      }
+      const Eigen::LDLT<Eigen::MatrixXd> ldlt(Am.topLeftCorner(M, M));
       if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-9)) return std::numeric_limits<double>::quiet_NaN();
-      c.head(m) = ldlt.solve(b.head(m));
-      if (!c.head(m).allFinite()) return std::numeric_limits<double>::quiet_NaN();
+      c.head(M) = ldlt.solve(bm.head(M));
+      if (!c.head(M).allFinite()) return std::numeric_limits<double>::quiet_NaN();
       if (it == prm.robust_iterations) break;
       // Tukey weights from the MAD of the residuals of the samples in use.
       res_.resize(n);
-      abs_.clear();
+      abs_.resize(n);
+      int na = 0;
       for (int j = 0; j < n; ++j) {
-        res_[j] = ring[j].k[a] - row(ring[j]).head(m).dot(c.head(m));
-        if (base_[j] > 0.0) abs_.push_back(std::abs(res_[j]));
+        monomials<M>(U[j], V[j], r);
+        res_[j] = K[j] - dotInEigenOrder<M>(r, c.data());
+        abs_[na] = std::abs(res_[j]);
+        na += base_[j] > 0.0;
       }
-      const double scale = 1.4826 * median(abs_);
+      abs_.resize(na);
+      const double scale = 1.4826 * median(abs_, mad_hint_[a], band_);
       if (!(scale > 0.0)) break;  // exact fit: nothing to reweight
       for (int j = 0; j < n; ++j) {
         const double t = res_[j] / (kTukey * scale);
@@ -150,13 +261,8 @@ class GradientFit {
     return c(a == 0 ? 1 : 2);
   }
 
- private:
-  static Eigen::Matrix<double, 6, 1> row(const Sample& s) {
-    Eigen::Matrix<double, 6, 1> r;
-    r << 1.0, s.u, s.v, s.u * s.u, s.u * s.v, s.v * s.v;
-    return r;
-  }
-  std::vector<double> base_, w_, res_, abs_, sig_;
+  std::vector<double> base_, w_, res_, abs_, sig_, band_;
+  double sig_hint_[2] = {0.0, 0.0}, mad_hint_[2] = {0.0, 0.0};
 };
 
 }  // namespace
@@ -176,12 +282,30 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
   const std::vector<float> nn = detail::nearestDistances(graph);
   const float normal_cos = params.normal_limit > 0.0 ? static_cast<float>(std::cos(params.normal_limit)) : 0.0f;
   const int nt = detail::resolveThreads(threads);
+  // What the walk reads of a point, packed into one record (44 bytes per point for the pass): the
+  // walk visits ~20 graph edges per ring sample (30k noisy: ~5000 per point, ~250 samples), and
+  // from the field's eight arrays each visit touched up to eight cache lines.
+  std::vector<WalkPoint> wp(n);
+#pragma omp parallel for num_threads(nt) schedule(static)
+  for (int j = 0; j < n; ++j) {
+    WalkPoint& q = wp[j];
+    for (int c = 0; c < 3; ++c) q.x[c] = points(c, j), q.n[c] = field.normal(c, j);
+    q.k[0] = field.k_max[j], q.k[1] = field.k_min[j];
+    q.s[0] = field.sigma_k_max[j], q.s[1] = field.sigma_k_min[j];
+    q.valid = field.valid(j);
+    q.usable = q.valid && std::isfinite(q.k[0]) && std::isfinite(q.k[1]);
+  }
+  const std::int64_t* offsets = graph.offsets.data();
+  const int* adj = graph.indices.data();
 #pragma omp parallel num_threads(nt)
   {
     std::vector<unsigned> stamp(n, 0);
     unsigned gen = 0;
     std::vector<int> frontier, next;
-    std::vector<Sample> ring;
+    std::vector<Found> found;
+    std::vector<Key> keys, sorted;
+    std::vector<int> count;
+    Ring ring;
     GradientFit fitter;
 #pragma omp for schedule(dynamic, 256)
     for (int i = 0; i < n; ++i) {
@@ -213,37 +337,38 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         std::fill(stamp.begin(), stamp.end(), 0u);
         gen = 1;
       }
-      ring.clear();
+      found.clear();
       int walked = 0;  // points walked through
       int cut = 0;  // samples inside the radius and the bending ellipse dropped by normal_limit
-      ring.push_back({0.0, 0.0, 1.0, {k1, k2}, {s1, s2}, 0.0});
+      found.push_back({0.0, 0.0, 0.0, {field.k_max[i], field.k_min[i]}, {field.sigma_k_max[i], field.sigma_k_min[i]}});
       stamp[i] = gen;
       frontier.assign(1, i);
       while (!frontier.empty()) {
         next.clear();
         for (const int v : frontier) {
-          for (const int* jp = graph.begin(v); jp != graph.end(v); ++jp) {
+          for (const int* jp = adj + offsets[v], *je = adj + offsets[v + 1]; jp != je; ++jp) {
             const int j = *jp;
             if (stamp[j] == gen) continue;
             stamp[j] = gen;
-            const Eigen::Vector3d d = points.col(j).cast<double>() - p;
+            const WalkPoint& q = wp[j];
+            const Eigen::Vector3d d = Eigen::Map<const Eigen::Vector3f>(q.x).cast<double>() - p;
             const double d2 = d.squaredNorm();
             if (!(d2 <= R2)) continue;
             const double u = d.dot(tu) / R, v = d.dot(tv) / R;
             const bool inside = (bu * u) * (bu * u) + (bv * v) * (bv * v) <= 1.0;  // the bending ellipse
             // A fold or a sharp edge: a sample whose normal has turned by more than normal_limit
             // although the bending ellipse (from p's own k) holds it is not reached through.
-            if (normal_cos > 0.0f && field.valid(j) && !(field.normal.col(j).dot(np) >= normal_cos)) {
+            const bool valid = q.valid;
+            const float nd = valid ? Eigen::Map<const Eigen::Vector3f>(q.n).dot(np) : 0.0f;
+            if (normal_cos > 0.0f && valid && !(nd >= normal_cos)) {
               if (inside) ++cut;
               continue;
             }
             next.push_back(j);
-            if (!field.valid(j) || !std::isfinite(field.k_max[j]) || !std::isfinite(field.k_min[j])) continue;
-            if (field.normal.col(j).dot(np) <= 0.0f) continue;  // the other side of a sheet, or an outlier
+            if (!q.usable) continue;
+            if (nd <= 0.0f) continue;  // the other side of a sheet, or an outlier
             if (!inside) continue;
-            const double w = ks > 0.0 ? std::exp(-0.5 * d2 / (ks * ks * R2)) : 1.0;
-            ring.push_back({u, v, w, {field.k_max[j], field.k_min[j]},
-                            {field.sigma_k_max[j], field.sigma_k_min[j]}, d2});
+            found.push_back({d2, u, v, {q.k[0], q.k[1]}, {q.s[0], q.s[1]}});
           }
         }
         walked += static_cast<int>(next.size());
@@ -253,19 +378,37 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         // pass cost 0.9x the whole run). A surface point walks ~ its ring, far below this.
         if (walked >= 4 * params.max_samples) break;
       }
-      // Nearest first (the centre has distance 0), so the sums, and the max_samples cut, do not
-      // depend on the point labels or the graph's row order.
-      std::sort(ring.begin(), ring.end(), [](const Sample& a, const Sample& b) {
-        return a.d2 != b.d2 ? a.d2 < b.d2 : (a.u != b.u ? a.u < b.u : a.v < b.v);
-      });
-      if (params.feature_fraction > 0.0 && cut > params.feature_fraction * static_cast<double>(ring.size())) {
+      if (params.feature_fraction > 0.0 && cut > params.feature_fraction * static_cast<double>(found.size())) {
         keep(ExtremalitySource::NearFeature);
         continue;
       }
-      if (static_cast<int>(ring.size()) > params.max_samples) ring.resize(params.max_samples);
-      if (static_cast<int>(ring.size()) < params.min_samples) {
+      const int m = std::min(static_cast<int>(found.size()), params.max_samples);
+      if (m < params.min_samples) {
         keep(ExtremalitySource::TooFewSamples);
         continue;
+      }
+      // Nearest first (the centre has distance 0), so the sums, and the max_samples cut, do not
+      // depend on the point labels or the graph's row order. Sorting 16-byte keys, not samples.
+      keys.resize(found.size());
+      for (std::size_t j = 0; j < found.size(); ++j) keys[j] = {found[j].d2, static_cast<int>(j)};
+      auto before = [&](const Key& a, const Key& b) {
+        if (a.d2 != b.d2) return a.d2 < b.d2;
+        const Found &fa = found[a.idx], &fb = found[b.idx];
+        if (fa.u != fb.u) return fa.u < fb.u;
+        if (fa.v != fb.v) return fa.v < fb.v;
+        return a.idx < b.idx;
+      };
+      sortNearestFirst(keys, sorted, count, before);
+      ring.resize(m);
+      for (int j = 0; j < m; ++j) {
+        const Found& f = found[keys[j].idx];
+        ring.u[j] = f.u;
+        ring.v[j] = f.v;
+        ring.w[j] = keys[j].idx == 0 ? 1.0 : (ks > 0.0 ? std::exp(-0.5 * f.d2 / (ks * ks * R2)) : 1.0);
+        ring.k[0][j] = f.k[0];
+        ring.k[1][j] = f.k[1];
+        ring.s[0][j] = f.s[0];
+        ring.s[1][j] = f.s[1];
       }
       const double gmax = fitter.fit(ring, 0, params), gmin = fitter.fit(ring, 1, params);
       if (!std::isfinite(gmax) || !std::isfinite(gmin)) {
