@@ -13,7 +13,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <utility>
 #include <vector>
 
 namespace crest {
@@ -117,7 +119,11 @@ struct JetWorkspace {
   Eigen::VectorXd mask;        // admissibility of each sample (1 or 0), kept across fits
   std::vector<double> tmp;     // median scratch
   std::vector<double> band;    // median scratch: the values near the expected median
-  double median_hint = 0.0;    // the last residual median found (a guess for the next one)
+  // The last residual median found, a guess for the next one, in world units (times the h of
+  // its rows): each fit scales its heights by its own h, and the fits of one noisy point span
+  // radii from 26 to 400 samples, so scaled medians do not carry over from one fit to the next.
+  double median_hint = 0.0;
+  double rows_inv_h = 1.0;     // the 1 / h the rows in At / z were scaled by (buildRows)
   // > 0: fitJetCoreAtDegree stops the IRLS of the first frame (the guess's) after this many
   // solves and always refits in the fitted normal's frame, converged there (see there).
   int first_frame_iterations = 0;
@@ -300,32 +306,67 @@ inline void selectOrderStatistics(double* v, int k, int h, bool need_prev, doubl
 /// (a_i = column i of At, `stride` doubles apart; zero weights skipped): a block of the moment
 /// vector at a time, so the B partial sums stay in registers. The whole 45-vector (degree 4) did
 /// not fit: every sample spilled and reloaded it. Each entry is the same sum, to the bit.
-template <int B>
-inline void weightedColumnSums(const double* At, int stride, const double* w, int n, int offset, double* out) {
-  double acc[B];
-  for (int e = 0; e < B; ++e) acc[e] = 0.0;
+/// With R > 0 (z non-null), the same pass also sums the right-hand side A^T W z:
+/// rhs[p] = sum_i (w_i z_i) a_i[p] for p < R, the terms in the same order and rounded the same
+/// way as `rhs += (w_i z_i) * a_i.head(R)` in a loop of its own (one pass over the samples less).
+/// Two doubles in one SSE2 / NEON register (GCC / Clang vector extension): lane-wise IEEE
+/// products and sums, so each lane rounds exactly as the scalar code would.
+typedef double JetV2 __attribute__((vector_size(16)));
+inline JetV2 loadJetV2(const double* p) {
+  JetV2 v;
+  std::memcpy(&v, p, sizeof v);  // columns are 8-byte aligned only
+  return v;
+}
+inline void storeJetV2(double* p, JetV2 v) { std::memcpy(p, &v, sizeof v); }
+
+template <int B, int R = 0>
+inline void weightedColumnSums(const double* At, int stride, const double* w, int n, int offset, double* out,
+                               const double* z = nullptr, double* rhs = nullptr) {
+  // Pairs of partial sums in vector registers, written out explicitly: left to itself the
+  // compiler kept the odd-sized blocks scalar and spilled them (21 sums for degree 2).
+  constexpr int BP = B / 2, RP = R / 2;
+  JetV2 acc[BP], accr[RP > 0 ? RP : 1];
+  double acc_odd = 0.0, accr_odd = 0.0;
+  for (int e = 0; e < BP; ++e) acc[e] = JetV2{0.0, 0.0};
+  for (int p = 0; p < RP; ++p) accr[p] = JetV2{0.0, 0.0};
   for (int i = 0; i < n; ++i) {
     const double wi = w[i];
     if (wi == 0.0) continue;  // adds exact zeros only
-    const double* a = At + std::size_t(i) * stride + offset;
-    for (int e = 0; e < B; ++e) acc[e] += wi * a[e];
+    const double* col = At + std::size_t(i) * stride;
+    const double* a = col + offset;
+    const JetV2 wv = {wi, wi};
+    for (int e = 0; e < BP; ++e) acc[e] += wv * loadJetV2(a + 2 * e);
+    if constexpr (B % 2 != 0) acc_odd += wi * a[B - 1];
+    if constexpr (R > 0) {
+      const double s = wi * z[i];
+      const JetV2 sv = {s, s};
+      for (int p = 0; p < RP; ++p) accr[p] += sv * loadJetV2(col + 2 * p);
+      if constexpr (R % 2 != 0) accr_odd += s * col[R - 1];
+    }
   }
-  for (int e = 0; e < B; ++e) out[offset + e] = acc[e];
+  for (int e = 0; e < BP; ++e) storeJetV2(out + offset + 2 * e, acc[e]);
+  if constexpr (B % 2 != 0) out[offset + B - 1] = acc_odd;
+  for (int p = 0; p < RP; ++p) storeJetV2(rhs + 2 * p, accr[p]);
+  if constexpr (R % 2 != 0) rhs[R - 1] = accr_odd;
 }
 
-/// The weighted moments of K = 15, 28 or 45 entries (degree 2, 3, 4) in blocks of at most 16.
-template <int K>
-inline void weightedMoments(const double* At, int stride, const double* w, int n, double* out) {
-  static_assert(K == 15 || K == 28 || K == 45, "moment vectors of degree 2, 3 or 4");
+/// The weighted moments of K = 15, 28 or 45 entries (degree 2, 3, 4) in blocks of at most 16,
+/// and the M-entry right-hand side A^T W z with the last (smallest) block: at most 28 partial
+/// sums per pass, which still stay in registers.
+template <int K, int M>
+inline void weightedMoments(const double* At, int stride, const double* w, const double* z, int n, double* out,
+                            double* rhs) {
+  static_assert((K == 15 && M == 6) || (K == 28 && M == 10) || (K == 45 && M == 15),
+                "moment vectors of degree 2, 3 or 4");
   if constexpr (K == 15) {
-    weightedColumnSums<15>(At, stride, w, n, 0, out);
+    weightedColumnSums<15, M>(At, stride, w, n, 0, out, z, rhs);
   } else if constexpr (K == 28) {
     weightedColumnSums<14>(At, stride, w, n, 0, out);
-    weightedColumnSums<14>(At, stride, w, n, 14, out);
+    weightedColumnSums<14, M>(At, stride, w, n, 14, out, z, rhs);
   } else {
     weightedColumnSums<16>(At, stride, w, n, 0, out);
     weightedColumnSums<16>(At, stride, w, n, 16, out);
-    weightedColumnSums<13>(At, stride, w, n, 32, out);
+    weightedColumnSums<13, M>(At, stride, w, n, 32, out, z, rhs);
   }
 }
 
@@ -359,19 +400,32 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   ws.r.resize(n);
   ws.tmp.resize(n);
   // Residuals of c and their robust scale f.scale: MAD over the admissible samples (outliers
-  // included: that is what makes it robust).
+  // included: that is what makes it robust). One pass gives the residuals, the |residuals| of
+  // the admissible samples (ws.tmp, in sample order: the MAD's input) and how many of those are
+  // at most t_floor (floorDecides' count; below).
+  int abs_count = 0, below_floor = 0;
+  double t_floor = 0.0;
   auto residuals = [&](const Vec& cc) {
-    for (int i = 0; i < n; ++i) ws.r[i] = ws.z[i] - ws.At.col(i).template head<M>().dot(cc);
+    int k = 0, below = 0;
+    for (int i = 0; i < n; ++i) {
+      const double r = ws.z[i] - ws.At.col(i).template head<M>().dot(cc);
+      ws.r[i] = r;
+      if (w0[i] > 0.0) {
+        const double a = std::abs(r);
+        ws.tmp[k++] = a;
+        below += a <= t_floor;
+      }
+    }
+    abs_count = k;
+    below_floor = below;
   };
   auto scaleOfResiduals = [&]() {
-    int k = 0;
-    for (int i = 0; i < n; ++i)
-      if (w0[i] > 0.0) ws.tmp[k++] = std::abs(ws.r[i]);
+    const int k = abs_count;
     const int h = k / 2;
     const bool even = k % 2 == 0 && h > 0;
     double med = 0.0, prev = 0.0;
-    selectOrderStatistics(ws.tmp.data(), k, h, even, ws.median_hint, ws.band, med, prev);
-    ws.median_hint = med;
+    selectOrderStatistics(ws.tmp.data(), k, h, even, ws.median_hint * ws.rows_inv_h, ws.band, med, prev);
+    ws.median_hint = med / ws.rows_inv_h;
     if (even) med = 0.5 * (med + prev);
     // LS residuals are smaller than the noise by sqrt((n - m) / n): undo it so the scale is a
     // noise estimate.
@@ -389,22 +443,11 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   // if h + 1 residuals are <= t_floor and 1.4826 * t_floor * dof <= floor, the scale is <= the
   // floor: the same weights to the bit. Otherwise (or for the final scale) the exact MAD.
   const double dof_all = admissible > M ? std::sqrt(double(admissible) / double(admissible - M)) : 1.0;
-  const double t_floor = prm.scale_floor / (1.4826 * dof_all);
+  t_floor = prm.scale_floor / (1.4826 * dof_all);
   const bool floor_test = prm.scale_floor > 0.0 && 1.4826 * t_floor * dof_all <= prm.scale_floor;
-  auto floorDecides = [&]() {
-    if (!floor_test) return false;
-    int below = 0;
-    for (int i = 0; i < n; ++i) below += w0[i] > 0.0 && std::abs(ws.r[i]) <= t_floor;
-    return below >= admissible / 2 + 1;
-  };
+  auto floorDecides = [&]() { return floor_test && below_floor >= admissible / 2 + 1; };
   for (int it = 0; it < iters; ++it) {
-    weightedMoments<K>(ws.At.data(), kMaxJetMoments, ws.w.data(), n, mom.data());
-    b.setZero();
-    for (int i = 0; i < n; ++i) {
-      const double wi = ws.w[i];
-      if (wi == 0.0) continue;  // adds exact zeros only
-      b.noalias() += (wi * ws.z[i]) * ws.At.col(i).template head<M>();
-    }
+    weightedMoments<K, M>(ws.At.data(), kMaxJetMoments, ws.w.data(), ws.z.data(), n, mom.data(), b.data());
     for (int q = 0; q < M; ++q)
       for (int p = q; p < M; ++p) A(p, q) = mom[kMomentTable.idx[p][q]];
     if (!ldlt.compute(A)) return f;
@@ -424,11 +467,13 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
     int live = 0;
     double dw_max = 0.0;
     if (ws.w_prev.size() < n) ws.w_prev.resize(n);
-    ws.w_prev.head(n) = ws.w.head(n);
     for (int i = 0; i < n; ++i) {
-      ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / s) : 0.0;
-      live += ws.w[i] > 1e-3;
-      dw_max = std::max(dw_max, std::abs(ws.w[i] - ws.w_prev[i]));
+      const double old = ws.w[i];
+      ws.w_prev[i] = old;
+      const double wn = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / s) : 0.0;
+      ws.w[i] = wn;
+      live += wn > 1e-3;
+      dw_max = std::max(dw_max, std::abs(wn - old));
     }
     if (live < M + 1) {  // the loss rejected too much: keep the last solution
       for (int i = 0; i < n; ++i) ws.w[i] = w0[i] > 0.0 ? robustWeight(prm.robust, ws.r[i] / (3.0 * s)) : 0.0;
@@ -487,6 +532,28 @@ inline PolyFit irlsFit(JetWorkspace& ws, int n, int m, const JetParams& prm, boo
 /// frame (u, v, n).
 /// D2 (twice the degree) fixed at compile time: the monomial loops unroll (with a run-time bound
 /// they were most of fitJetCoreAtDegree's own time). Same products, same bits.
+/// Exponents (a, b) of monomial c = jetIndex(a, b) of the row, for degrees up to 8.
+struct RowExponents {
+  int a[kMaxJetMoments], b[kMaxJetMoments];
+  constexpr RowExponents() : a(), b() {
+    int c = 0;
+    for (int t = 0; t <= 8; ++t)
+      for (int bb = 0; bb <= t; ++bb, ++c) {
+        a[c] = t - bb;
+        b[c] = bb;
+      }
+  }
+};
+inline constexpr RowExponents kRowExponents{};
+
+/// Entries C... of a row: a[c] = x^a(c) * y^b(c) from the power tables, one expression each so
+/// the whole row compiles to straight-line products of values held in registers (the nested
+/// loops over an indexed table kept the powers on the stack: 2 cycles an entry).
+template <std::size_t... C>
+inline void fillRow(double* a, const double* px, const double* py, std::index_sequence<C...>) {
+  ((a[C] = px[kRowExponents.a[C]] * py[kRowExponents.b[C]]), ...);
+}
+
 template <int d2>
 inline void buildRowsFixed(JetWorkspace& ws, int n, const Eigen::Vector3d& u, const Eigen::Vector3d& v,
                            const Eigen::Vector3d& nn, double inv_h) {
@@ -494,16 +561,13 @@ inline void buildRowsFixed(JetWorkspace& ws, int n, const Eigen::Vector3d& u, co
     const Eigen::Vector3d d = ws.d.col(i) * inv_h;
     const double x = d.dot(u), y = d.dot(v);
     ws.z[i] = d.dot(nn);
-    double px[9], py[9];
+    double px[d2 + 1], py[d2 + 1];
     px[0] = py[0] = 1.0;
     for (int t = 1; t <= d2; ++t) {
       px[t] = px[t - 1] * x;
       py[t] = py[t - 1] * y;
     }
-    double* a = ws.At.col(i).data();
-    int c = 0;
-    for (int t = 0; t <= d2; ++t)
-      for (int bb = 0; bb <= t; ++bb) a[c++] = px[t - bb] * py[bb];
+    fillRow(ws.At.col(i).data(), px, py, std::make_index_sequence<jetCoeffCountC(d2)>{});
   }
 }
 
@@ -511,6 +575,7 @@ inline void buildRows(JetWorkspace& ws, int n, int degree, const Eigen::Vector3d
                       const Eigen::Vector3d& nn, double inv_h) {
   if (ws.At.cols() < n) ws.At.resize(kMaxJetMoments, n);
   ws.z.resize(std::max<Eigen::Index>(ws.z.size(), n));
+  ws.rows_inv_h = inv_h;
   switch (degree) {
     case 2: buildRowsFixed<4>(ws, n, u, v, nn, inv_h); break;
     case 3: buildRowsFixed<6>(ws, n, u, v, nn, inv_h); break;
