@@ -79,6 +79,24 @@ namespace crest {
 // predicts gives 0.25 / 0.35, and retrying a cut ring at R / sqrt 2 and R / 2 gives 0.245 /
 // 0.339 (Richardson R 24 on top: 0.26 / 0.39, Monge 0.55 / 0.33), but both move
 // data/part_scan.ply from 18 lines (14 / 4) to 16-21 (fillet-side points take a gradient).
+// Measured and dropped on 2026-12-17 (jets of 5e237ed, 5k |e| ellipsoid / Monge, default 0.293 /
+// 0.383, 0.587 / 0.397; exact k and t in parentheses, Monge 0.513 / 0.307):
+// - Anisotropic kernels per fit, (along t, across) in units of the radius: e_max (0.3, 0.6) and
+//   e_min (0.5, 0.25) give 0.287 / 0.378, 0.550 / 0.358, but the noisy sphere's rms |e| 0.072 /
+//   0.066 -> 0.111 / 0.083 (max 0.36 -> 0.50); (0.4, 0.6) / (0.5, 0.35): 0.290 / 0.380, 0.567 /
+//   0.377, sphere 0.083 / 0.073 (max 0.41). A narrow along-t kernel trades the plane's bias for
+//   noise on near-umbilic points; the Monge |e_max| gain is 0.02-0.04 against a bar 0.19 away.
+// - A quadratic or cubic in the along-t coordinate (k = a + b x + c x^2 (+ d x^3) + f y): Monge
+//   0.595 / 0.393 (quadratic); cubic 0.604 / 0.303 (0.370 / 0.190), with across 0.25 0.628 /
+//   0.248 (0.281 / 0.108), R 20-32 no better (0.60-0.70), and the ellipsoid e_min 0.486 with
+//   the cubic: the bias goes, the jets' k_max error is differentiated once more.
+// - The jets' own e averaged over the ring (Gaussian, 1-3 spacings, aligned by t, Tukey-robust
+//   or not) and mixed with the gradient: 5k Monge 0.49-0.51 / 0.32-0.34 at weight 0.5-0.7,
+//   ellipsoid e_min past 0.4 from weight 0.5, and at 20k the jets' Monge e_max (1.81 there)
+//   turns weight 0.2 into 0.63 -> 0.72-0.76.
+// Where the 5k Monge |e_max| error sits: 65 % of the squared error at |e| 2-8 (the bump flanks,
+// 328 of 3570 points), 24 % at |e| < 0.5. With exact k the plane at R 8 reads 0.295: the limit
+// is the jets' k_max field, whose error is smooth and differentiated here.
 struct ExtremalityParams {
   /// Ring radius in units of the local sample spacing (mean nearest-neighbour distance over the
   /// point and its graph neighbours): 16, the crest-line optimum above and between the |e|
