@@ -264,6 +264,17 @@ struct PivotedLdlt {
   }
 };
 
+/// Two doubles in one SSE2 / NEON register (GCC / Clang vector extension): lane-wise IEEE
+/// products and sums, so each lane rounds exactly as the scalar code would.
+typedef double JetV2 __attribute__((vector_size(16)));
+inline JetV2 loadJetV2(const double* p) {
+  JetV2 v;
+  std::memcpy(&v, p, sizeof v);  // columns are 8-byte aligned only
+  return v;
+}
+inline void storeJetV2(double* p, JetV2 v) { std::memcpy(p, &v, sizeof v); }
+typedef long long JetI2 __attribute__((vector_size(16)));  // lane masks of JetV2 compares
+
 /// The h-th smallest of v[0..k) (0-based, 0 <= h < k) and, with need_prev (h > 0), the
 /// (h-1)-th, exactly as std::nth_element finds them, faster when `hint` is near them: one pass
 /// counts the values below hint / 1.25 and copies those up to hint x 1.25 into band, and the
@@ -280,7 +291,30 @@ inline void selectOrderStatistics(double* v, int k, int h, bool need_prev, doubl
     int below = 0, m = 0, above = 0;
     double max_below = -INFINITY;
     // Branch-free: which side a residual falls on is a coin flip the predictor cannot learn.
-    for (int j = 0; j < k; ++j) {
+    // Two values at a time: the compares, counts and the running max in vector lanes (a max and
+    // counts do not depend on the order), the band written in the same order as one at a time.
+    int j = 0;
+    {
+      const JetV2 lo2 = {lo, lo}, hi2 = {hi, hi};
+      JetI2 nb = {0, 0}, na = {0, 0};
+      JetV2 mx = {-INFINITY, -INFINITY};
+      for (; j + 1 < k; j += 2) {
+        const JetV2 x = loadJetV2(v + j);
+        const JetI2 isb = x < lo2, inb = (x >= lo2) & (x <= hi2);
+        nb -= isb;
+        na -= x > hi2;  // NaNs are counted nowhere
+        const JetI2 take = isb & (x > mx);
+        mx = (JetV2)(((JetI2)x & take) | ((JetI2)mx & ~take));
+        b[m] = x[0];
+        m += int(inb[0] & 1);
+        b[m] = x[1];
+        m += int(inb[1] & 1);
+      }
+      below = int(nb[0] + nb[1]);
+      above = int(na[0] + na[1]);
+      max_below = std::max(mx[0], mx[1]);
+    }
+    for (; j < k; ++j) {  // the odd one
       const double x = v[j];
       const bool is_below = x < lo, in_band = x >= lo && x <= hi;
       below += is_below;
@@ -309,16 +343,6 @@ inline void selectOrderStatistics(double* v, int k, int h, bool need_prev, doubl
 /// With R > 0 (z non-null), the same pass also sums the right-hand side A^T W z:
 /// rhs[p] = sum_i (w_i z_i) a_i[p] for p < R, the terms in the same order and rounded the same
 /// way as `rhs += (w_i z_i) * a_i.head(R)` in a loop of its own (one pass over the samples less).
-/// Two doubles in one SSE2 / NEON register (GCC / Clang vector extension): lane-wise IEEE
-/// products and sums, so each lane rounds exactly as the scalar code would.
-typedef double JetV2 __attribute__((vector_size(16)));
-inline JetV2 loadJetV2(const double* p) {
-  JetV2 v;
-  std::memcpy(&v, p, sizeof v);  // columns are 8-byte aligned only
-  return v;
-}
-inline void storeJetV2(double* p, JetV2 v) { std::memcpy(p, &v, sizeof v); }
-
 template <int B, int R = 0>
 inline void weightedColumnSums(const double* At, int stride, const double* w, int n, int offset, double* out,
                                const double* z = nullptr, double* rhs = nullptr) {
