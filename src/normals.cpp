@@ -10,6 +10,7 @@
 #include <limits>
 #include <stdexcept>
 #include <utility>
+#include <vector>
 
 #include <omp.h>
 #include "detail/threads.h"
@@ -62,6 +63,215 @@ NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGr
     r.valid[i] = 1;
   }
   return r;
+}
+
+namespace {
+
+// Scratch of one robust plane fit (per thread): the neighbourhood centred on the point, its
+// residuals and their order.
+struct PlaneScratch {
+  std::vector<Eigen::Vector3d> q;
+  std::vector<double> d, a;
+  std::vector<std::pair<double, int>> order;
+};
+
+// The element of rank `rank` of v (v is reordered).
+double rankOf(std::vector<double>& v, std::size_t rank) {
+  const auto it = v.begin() + std::min(rank, v.size() - 1);
+  std::nth_element(v.begin(), it, v.end());
+  return *it;
+}
+
+// The rank-th smallest |d - offset| for the residuals d = c . q over the neighbourhood; `offset`
+// is the median of d. With rank = m / 2 the least-median-of-squares score of the plane with
+// normal c, with a higher rank the least-quantile one.
+double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t rank, double& offset) {
+  const std::size_t m = w.q.size();
+  w.d.resize(m);
+  for (std::size_t j = 0; j < m; ++j) w.d[j] = c.dot(w.q[j]);
+  w.a = w.d;
+  offset = rankOf(w.a, m / 2);
+  for (std::size_t j = 0; j < m; ++j) w.a[j] = std::abs(w.d[j] - offset);
+  return rankOf(w.a, rank);
+}
+
+// PCA of the points of the neighbourhood selected by `order[0, h)`: normal (sign unfixed),
+// surface variation; false if degenerate.
+bool pcaOf(const PlaneScratch& w, std::size_t h, Eigen::Vector3d& normal, double& variation) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  for (std::size_t t = 0; t < h; ++t) {
+    const Eigen::Vector3d& d = w.q[w.order[t].second];
+    mean += d;
+    cov.noalias() += d * d.transpose();
+  }
+  mean /= double(h);
+  cov = cov / double(h) - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  const Eigen::Vector3d ev = es.eigenvalues();
+  const double tr = ev.sum();
+  if (!(tr > 0.0) || !(ev(1) > 1e-12 * tr)) return false;
+  normal = es.eigenvectors().col(0).normalized();
+  variation = std::max(0.0, ev(0)) / tr;
+  return true;
+}
+
+// Sorts the neighbourhood by |c . q - offset| (ties by position: deterministic) into w.order.
+void orderByResidual(const Eigen::Vector3d& c, double offset, PlaneScratch& w) {
+  const std::size_t m = w.q.size();
+  w.order.resize(m);
+  for (std::size_t j = 0; j < m; ++j) w.order[j] = {std::abs(c.dot(w.q[j]) - offset), int(j)};
+  std::sort(w.order.begin(), w.order.end());
+}
+
+}  // namespace
+
+int refitOutlierPlanes(const Eigen::Matrix3Xf& points, const NeighborGraph& graph, NormalResult& r,
+                       const RobustPlaneParams& params, int threads) {
+  if (!params.enabled) return 0;
+  const int n = static_cast<int>(points.cols());
+  // Candidates are the neighbours' first-pass normals: read from a copy so that no point sees a
+  // neighbour's re-fitted normal (the result must not depend on the visit order or threads).
+  const Eigen::Matrix3Xf first = r.normals;
+  const std::vector<std::uint8_t> first_valid = r.valid;
+  int refitted = 0;
+  constexpr double kMadToSigma = 1.4826;
+  // The variation trigger scales with the cloud's own noise: its median surface variation.
+  std::vector<float> sv;
+  sv.reserve(n);
+  for (int i = 0; i < n; ++i)
+    if (first_valid[i]) sv.push_back(r.surface_variation[i]);
+  double sv_median = 0.0;
+  if (!sv.empty()) {
+    std::nth_element(sv.begin(), sv.begin() + sv.size() / 2, sv.end());
+    sv_median = sv[sv.size() / 2];
+  }
+  // Noise-free clouds keep their PCA normals: there a suspicious plane is mostly a sharp feature
+  // (20k sharp box: 95 re-fits near its edges took its crest recall from 0.913 to 0.898), and
+  // scans, whose outliers this pass is for, always carry noise.
+  if (!(sv_median >= params.min_cloud_variation)) return 0;
+  const double variation_trigger = std::max(params.variation_trigger, params.variation_trigger_ratio * sv_median);
+#pragma omp parallel num_threads(detail::resolveThreads(threads)) reduction(+ : refitted)
+  {
+    PlaneScratch w;
+#pragma omp for schedule(dynamic, 256)
+    for (int pos = 0; pos < n; ++pos) {
+      const int i = graph.visit(pos);
+      if (!first_valid[i]) continue;
+      const Eigen::Vector3d p = points.col(i).cast<double>();
+      w.q.clear();
+      w.q.push_back(Eigen::Vector3d::Zero());
+      for (const int* j = graph.begin(i); j != graph.end(i); ++j) w.q.push_back(points.col(*j).cast<double>() - p);
+      const std::size_t m = w.q.size();
+      // The trigger: residuals to the first-pass plane (through the neighbourhood's mean).
+      const Eigen::Vector3d n0 = first.col(i).cast<double>();
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (const auto& q : w.q) mean += q;
+      mean /= double(m);
+      double spread = 0.0;
+      for (const auto& q : w.q) spread += (q - mean).squaredNorm();
+      const double extent = std::sqrt(spread / double(m));  // rms distance from the mean
+      const double floor = 1e-4 * extent;
+      double offset0;
+      const double mad0 = rankAbsResidual(n0, w, m / 2, offset0);
+      double worst = 0.0;
+      for (std::size_t j = 0; j < m; ++j) worst = std::max(worst, std::abs(w.d[j] - offset0));
+      if (!(worst > params.trigger * std::max(kMadToSigma * mad0, params.trigger_floor * extent)) &&
+          !(r.surface_variation[i] > variation_trigger))
+        continue;
+      // Least-quantile plane over the candidate normals (own first, then the rows' order, then
+      // the triangles: the first of equal scores wins). The score is the h-th smallest absolute
+      // residual, h = keep x m: with the median (least median of squares) a plane through a strip
+      // of surface samples and a burst could win on a neighbourhood of ~20.
+      const std::size_t h = std::max<std::size_t>(3, std::size_t(std::ceil(params.keep * double(m))));
+      Eigen::Vector3d c = n0;
+      double offset = offset0, best = rankAbsResidual(n0, w, h - 1, offset0);
+      auto consider = [&](const Eigen::Vector3d& cj) {
+        double oj;
+        const double sj = rankAbsResidual(cj, w, h - 1, oj);
+        if (sj < best) best = sj, offset = oj, c = cj;
+      };
+      for (const int* j = graph.begin(i); j != graph.end(i); ++j)
+        if (first_valid[*j]) consider(first.col(*j).cast<double>());
+      // And the planes through the point and two of its neighbours (RANSAC's minimal samples, all
+      // of them: deterministic): where outliers crowd one side, every neighbour's PCA plane may
+      // lean the same way, but some triangle of surface samples does not.
+      const double tiny = 1e-6 * spread / double(m);
+      for (std::size_t a = 1; a < m; ++a)
+        for (std::size_t b = a + 1; b < m; ++b) {
+          const Eigen::Vector3d t = w.q[a].cross(w.q[b]);
+          const double t2 = t.squaredNorm();
+          if (t2 > tiny * tiny) consider(t / std::sqrt(t2));
+        }
+      // Least-trimmed-squares concentration: PCA of the h nearest the plane, again.
+      double variation = r.surface_variation[i];
+      bool ok = true;
+      for (int step = 0; step < params.concentration_steps && ok; ++step) {
+        orderByResidual(c, offset, w);
+        Eigen::Vector3d cn;
+        if (!(ok = pcaOf(w, h, cn, variation))) break;
+        Eigen::Vector3d hm = Eigen::Vector3d::Zero();
+        for (std::size_t t = 0; t < h; ++t) hm += w.q[w.order[t].second];
+        c = cn;
+        offset = c.dot(hm / double(h));
+      }
+      if (!ok) continue;  // degenerate half: keep the first-pass normal
+      // Final inliers within inlier_cut trimmed sigmas of the plane; their PCA is the normal.
+      double off;
+      // Sigma: the fit's own, but never below the cloud's noise seen at this neighbourhood's size
+      // (the median variation x this trace): a plane chosen for the 60 % of points nearest to
+      // it reads a smaller scale than the noise has, and would cut the noise's tail off.
+      const double cloud_sigma = params.cloud_sigma_factor * std::sqrt(sv_median * spread / double(m));
+      const double sigma = std::max({kMadToSigma * rankAbsResidual(c, w, m / 2, off), floor, cloud_sigma});
+      orderByResidual(c, off, w);
+      std::size_t inliers = 0;
+      while (inliers < m && w.order[inliers].first <= params.inlier_cut * sigma) ++inliers;
+      if (inliers == m) continue;  // nothing to drop: the first-pass fit stands
+      // Only clear outliers count: on pure noise a least-quantile plane over 60 % of ~20 points
+      // leans at random, and the points it leaves out are merely the noise's tail. A spike or a
+      // burst stands >= `outlier_sigmas` sigmas off the re-fitted plane.
+      if (!(w.order[m - 1].first > params.outlier_sigmas * sigma)) continue;
+      // Noise-free kept points: then the cut is tiny and the other face of a clean sharp edge
+      // (residuals rising from 0 at the edge) would be cut off as well. Outliers stand off the
+      // surface: a clean neighbourhood drops points only across a gap.
+      if (sigma < params.clean_sigma * extent && w.order[inliers].first < params.clean_gap * extent) continue;
+      Eigen::Vector3d nf = c;
+      double vf = variation;
+      if (inliers >= 3 && !pcaOf(w, inliers, nf, vf)) nf = c, vf = variation;
+      // A crease, not outliers: the points left out lie on a plane of their own at a large
+      // angle to the kept one (the other face of a sharp edge). There the first-pass normal, the
+      // bisector, is the better frame for the jets (the wedge is a height function in it), so
+      // it stays. Spikes and bursts sit off the surface along its normal: a few scattered points
+      // or a sheet roughly parallel to the kept plane.
+      if (m - inliers >= std::size_t(params.crease_min_points)) {
+        std::rotate(w.order.begin(), w.order.begin() + inliers, w.order.end());
+        Eigen::Vector3d ne;
+        double ve;
+        const bool crease = pcaOf(w, m - inliers, ne, ve) && ve < params.crease_variation &&
+                            std::abs(ne.dot(nf)) < params.crease_cos;
+        if (crease) continue;
+        std::rotate(w.order.begin(), w.order.begin() + (m - inliers), w.order.end());  // inliers first again
+      }
+      // On clean data, the same from the points' own first-pass normals: a spike takes its normal
+      // from the surface around it, a point of another face keeps its face's. (Not on noisy
+      // data: the members of a burst lean the same way as the planes they spoil.)
+      if (sigma < params.clean_sigma * extent) {
+        std::vector<double>& cosines = w.a;
+        cosines.clear();
+        for (std::size_t t = inliers; t < m; ++t) {
+          const int pt = w.order[t].second;
+          const int j = pt == 0 ? i : graph.begin(i)[pt - 1];
+          if (first_valid[j]) cosines.push_back(std::abs(first.col(j).cast<double>().dot(nf)));
+        }
+        if (!cosines.empty() && rankOf(cosines, cosines.size() / 2) < params.crease_normal_cos) continue;
+      }
+      if (nf.dot(n0) < 0.0) nf = -nf;
+      r.normals.col(i) = nf.cast<float>();
+      r.surface_variation[i] = static_cast<float>(vf);
+      ++refitted;
+    }
+  }
+  return refitted;
 }
 
 void orientTowardsViewpoint(const Eigen::Matrix3Xf& points, const Eigen::Vector3f& viewpoint,
@@ -359,6 +569,9 @@ NormalResult estimateNormals(const Eigen::Matrix3Xf& points, const NeighborGraph
     case O::None:
     case O::Auto: break;
   }
+  // After the orientation, which therefore reads the PCA normals as before: each re-fitted
+  // normal takes the sign of the oriented PCA normal it replaces (it is within 90 degrees of it).
+  refitOutlierPlanes(points, graph, r, params.robust, params.threads);
   return r;
 }
 

@@ -279,6 +279,10 @@ TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
     in.points = &c.points;
     crest::CurvatureParams p;
     p.jet.smoothing_outlier_cut = cut;
+    // Plain PCA starts: the wild fit came from a normal guess the burst tilted. With the robust
+    // normal pass (the default since) that fit is gone and the cut has nothing to do here: cut on
+    // or off, k_pair 0.1199 (k_min 0.1368).
+    p.normals.robust.enabled = false;
     return crest_test::evaluateField(c, crest::computeCurvature(in, p).field, false, kBoundaryMargin);
   };
   const double cut = crest::JetParams{}.smoothing_outlier_cut;
@@ -288,6 +292,35 @@ TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
   EXPECT_GT(cut, 0.0);
   EXPECT_LE(def.k_pair, 1.25 * free.k_pair);  // 1.15 measured
   EXPECT_GT(off.k_pair, 1.8 * def.k_pair);    // 2.27 measured: the failure the cut removes
+}
+
+// The jets start from the PCA normal guesses, and a start far off is one the robust jet does not
+// come back from: ellipsoid, seed 1, 10 % isolated spikes, plain PCA starts put one point's guess
+// 85 degrees off (spikes in its 20 nearest), its jet read k = -4.2 / -4.2 (exact 0.81 / 0.47), and
+// that one point took k_min from 0.085 (outlier-free) to 0.189. The robust normal pass
+// (NormalParams::robust, crest/normals.h) re-fits that plane: k_min 0.0823. Measured at seed 7 the
+// same case reads 0.085 either way (no such point), so the seed is pinned.
+TEST(JetRobustness, RobustNormalStartSurvivesTenPercentSpikes) {
+  crest::SampleParams sp;
+  sp.count = 5000;
+  sp.seed = 1;
+  sp.noise = 0.2;
+  sp.outlier_fraction = 0.10;
+  sp.outlier_model = Model::Spike;
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  crest::CurvatureParams plain_start;
+  plain_start.normals.robust.enabled = false;
+  const auto def = crest_test::evaluateField(s, crest::computeCurvature(in, crest::CurvatureParams{}).field, true,
+                                             kBoundaryMargin);
+  const auto old = crest_test::evaluateField(s, crest::computeCurvature(in, plain_start).field, true, kBoundaryMargin);
+  std::printf("ellipsoid seed 1, 10%% isolated spikes: k_max / k_min robust normal start %.4f / %.4f, plain PCA start "
+              "%.4f / %.4f\n", def.k_max, def.k_min, old.k_max, old.k_min);
+  EXPECT_LE(def.invalid, 1);    // 1 measured (a fit failed, NaN and flagged): 0 with plain starts
+  EXPECT_LE(def.k_min, 0.09);   // 0.0823 measured (outlier-free cloud 0.0845)
+  EXPECT_LE(def.k_max, 0.07);   // 0.0632 measured
+  EXPECT_GT(old.k_min, 0.15);   // 0.1886 measured: the failure the robust start removes
 }
 
 TEST(JetRobustness, RobustBeatsPlainLeastSquaresOnSpikesEllipsoid) { robustVsPlain(0); }

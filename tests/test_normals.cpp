@@ -8,10 +8,14 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <string>
+#include <vector>
 
 using namespace crest;
 
@@ -220,4 +224,226 @@ TEST(PcaNormals, ExactOnAPlaneAndInvalidWhenDegenerate) {
   const NormalResult rb = estimateNormals(bad, gb);
   EXPECT_EQ(rb.countValid(), 0);
   for (int i = 0; i < 60; ++i) EXPECT_TRUE(rb.normals.col(i).hasNaN());
+}
+
+// The robust second pass (refitOutlierPlanes, NormalParams::robust): PCA planes that outliers
+// pull are re-fitted as least-quantile planes; everything else keeps its PCA normal bit for bit.
+namespace {
+
+double angleDeg(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  return std::acos(std::min(1.0, std::abs(double(a.dot(b))))) * 180.0 / kPi;
+}
+
+// Points of a unit square on a tilted plane far from the origin; mode 0: noise of 0.2 x spacing
+// and 5 % isolated spikes of +-[1, 3] x spacing along the normal; mode 1: a noise-free 90-degree
+// roof (ridge along x = 0.5).
+struct PlaneCase {
+  Eigen::Matrix3Xf p;
+  std::vector<char> spike;
+  std::vector<Eigen::Vector2d> uv;
+  Eigen::Vector3f n, a;
+};
+
+PlaneCase planeCase(int mode, double roof_noise = 0.0) {
+  const int n = 2000;
+  std::mt19937_64 rng(5);
+  auto u01 = [&] { return double(rng() >> 11) * 0x1.0p-53; };
+  PlaneCase c;
+  c.n = Eigen::Vector3f(0.3f, -0.5f, 0.8f).normalized();
+  c.a = c.n.unitOrthogonal();
+  const Eigen::Vector3f b = c.n.cross(c.a);
+  const double spacing = std::sqrt(1.0 / n);
+  c.p.resize(3, n);
+  c.spike.assign(n, 0);
+  c.uv.resize(n);
+  for (int i = 0; i < n; ++i) {
+    c.uv[i] = {u01(), u01()};
+    c.p.col(i) = Eigen::Vector3f(100, -50, 20) + float(c.uv[i].x()) * c.a + float(c.uv[i].y()) * b;
+  }
+  if (mode == 0) {
+    // Gaussian noise of 0.2 x spacing along the normal (Box-Muller), then the spikes.
+    for (int i = 0; i < n; ++i) {
+      const double g = std::sqrt(-2 * std::log(1 - u01())) * std::cos(2 * kPi * u01());
+      c.p.col(i) += float(0.2 * spacing * g) * c.n;
+    }
+    for (int made = 0; made < n / 20;) {
+      const int s = int(u01() * n);
+      const double d = (u01() < 0.5 ? -1 : 1) * (1 + 2 * u01()) * spacing;
+      if (c.spike[s]) continue;
+      c.spike[s] = 1;
+      c.p.col(s) += float(d) * c.n;
+      ++made;
+    }
+  } else {
+    for (int i = 0; i < n; ++i) {
+      const double g = std::sqrt(-2 * std::log(1 - u01())) * std::cos(2 * kPi * u01());
+      c.p.col(i) -= float(std::abs(c.uv[i].x() - 0.5) - roof_noise * spacing * g) * c.n;
+    }
+  }
+  return c;
+}
+
+bool interior(const Eigen::Vector2d& uv) { return uv.x() > 0.05 && uv.x() < 0.95 && uv.y() > 0.05 && uv.y() < 0.95; }
+
+}  // namespace
+
+TEST(RobustNormals, CleanSmoothCloudsKeepTheirPcaNormalsBitForBit) {
+  // No plane of a clean or slightly noisy smooth cloud is suspicious (the trigger's floor is
+  // above curvature heights, the variation trigger above the clean variation), so the default
+  // pipeline's normals, and all that follows, are unchanged there.
+  for (const char* name : {"ellipsoid", "monge", "sphere", "torus", "cylinder"})
+    for (int count : {5000, 20000})
+      for (double noise : {0.0, 0.05}) {
+        SampleParams sp;
+        sp.count = count;
+        sp.noise = noise;
+        const SurfaceSamples s = sampleSurface(*makeSurface(name), sp);
+        const NeighborGraph g = buildNeighborGraph(s.points, NeighborhoodParams::knn(20));
+        NormalResult r = estimatePcaNormals(s.points, g);
+        EXPECT_EQ(refitOutlierPlanes(s.points, g, r), 0) << name << " " << count << " " << noise;
+        if (count == 20000 && noise == 0.0 && (std::string(name) == "ellipsoid" || std::string(name) == "monge")) {
+          NormalParams off;
+          off.robust.enabled = false;
+          const NormalResult a = estimateNormals(s.points, g), b = estimateNormals(s.points, g, off);
+          EXPECT_EQ(std::memcmp(a.normals.data(), b.normals.data(), sizeof(float) * a.normals.size()), 0) << name;
+        }
+      }
+}
+
+TEST(RobustNormals, NoisyPlaneWithSpikes) {
+  // Plane with noise of 0.2 x spacing and 5 % isolated spikes of +-[1, 3] x spacing: plain PCA
+  // tilts the normals of the spikes' neighbours; the least-quantile plane drops the spikes.
+  const PlaneCase c = planeCase(0);
+  const NeighborGraph g = buildNeighborGraph(c.p, NeighborhoodParams::knn(20));
+  const NormalResult plain = estimatePcaNormals(c.p, g);
+  NormalResult rob = plain;
+  const int refits = refitOutlierPlanes(c.p, g, rob);
+  int off_plain = 0, off_rob = 0, evaluated = 0;
+  double ss_plain = 0, ss_rob = 0;
+  for (int i = 0; i < int(c.p.cols()); ++i) {
+    if (c.spike[i] || !interior(c.uv[i])) continue;
+    ++evaluated;
+    const double a0 = angleDeg(plain.normals.col(i), c.n), a1 = angleDeg(rob.normals.col(i), c.n);
+    off_plain += a0 > 5.0;
+    off_rob += a1 > 5.0;
+    ss_plain += a0 * a0;
+    ss_rob += a1 * a1;
+  }
+  const double rms_plain = std::sqrt(ss_plain / evaluated), rms_rob = std::sqrt(ss_rob / evaluated);
+  std::printf("noisy plane + 5%% spikes: %d re-fitted; of %d normals > 5 deg off: plain PCA %d, robust %d; rms angle "
+              "%.2f -> %.2f deg\n", refits, evaluated, off_plain, off_rob, rms_plain, rms_rob);
+  EXPECT_GE(off_plain, 365);         // 406 measured
+  EXPECT_LE(off_rob, 263);           // 239 measured
+  EXPECT_LE(rms_rob, 4.1);           // 3.77 measured
+  EXPECT_LT(rms_rob, 0.8 * rms_plain);  // 5.09 measured
+}
+
+TEST(RobustNormals, CreaseKeepsItsPcaNormals) {
+  // A 90-degree roof: the other face is no outlier. Near the ridge the PCA normal (between the
+  // faces) is the better frame for the jets, and a face normal there cost the 20k sharp box's
+  // crest recall 0.913 -> 0.869 (test_crest_lines_accuracy) before the crease guards. Noise-free,
+  // the pass does not run at all (RobustPlaneParams::min_cloud_variation); with noise of 0.2 x
+  // spacing the crease guards keep the ridge's normals.
+  for (double noise : {0.0, 0.2}) {
+    const PlaneCase c = planeCase(1, noise);
+    const NeighborGraph g = buildNeighborGraph(c.p, NeighborhoodParams::knn(20));
+    const NormalResult plain = estimatePcaNormals(c.p, g);
+    NormalResult rob = plain;
+    const int refits = refitOutlierPlanes(c.p, g, rob);
+    int near = 0, kept = 0;
+    for (int i = 0; i < int(c.p.cols()); ++i) {
+      int across = 0;
+      for (const int* j = g.begin(i); j != g.end(i); ++j) across += (c.uv[*j].x() > 0.5) != (c.uv[i].x() > 0.5);
+      if (across < 5 || !interior(c.uv[i])) continue;
+      ++near;
+      kept += plain.normals.col(i) == rob.normals.col(i);
+    }
+    std::printf("roof, noise %.1f: %d of %d re-fitted; near the ridge (>= 5 neighbours across) %d of %d keep the PCA "
+                "normal\n", noise, refits, int(c.p.cols()), kept, near);
+    if (noise == 0.0) {
+      EXPECT_EQ(refits, 0);
+    } else {
+      // Measured 78 re-fits, 53 of 91 kept: with noise the guards keep only part of the ridge
+      // (open: a noisy crease is told from a burst by the plane of the points left out, which
+      // needs >= 5 of them).
+      EXPECT_LE(refits, 86);
+      EXPECT_GE(kept, 48);
+    }
+  }
+}
+
+namespace {
+
+struct OffCounts {
+  int evaluated = 0, over10 = 0, over30 = 0, over60 = 0;
+  double oriented = 0;  // closed: fraction n . exact > 0; open: the larger side
+};
+
+OffCounts offCounts(const SurfaceSamples& s, const Eigen::Matrix3Xf& normals, bool closed) {
+  OffCounts c;
+  int pos = 0;
+  for (int i = 0; i < s.size(); ++i) {
+    if (s.outlier[i] || !(s.boundary_distance[i] > 0.15)) continue;
+    ++c.evaluated;
+    const double a = angleDeg(normals.col(i), s.normals.col(i));
+    c.over10 += a > 10;
+    c.over30 += a > 30;
+    c.over60 += a > 60;
+    pos += normals.col(i).dot(s.normals.col(i)) > 0;
+  }
+  const double f = double(pos) / std::max(c.evaluated, 1);
+  c.oriented = closed ? f : std::max(f, 1 - f);
+  return c;
+}
+
+}  // namespace
+
+TEST(RobustNormals, SpikesAndBurstsOnEllipsoidAndMonge) {
+  // Scan-like outliers that land in the neighbourhoods (SampleParams::OutlierModel Spike, Mixed;
+  // isolated or in bursts of 8): normals more than 10 / 30 / 60 degrees off the exact ones with
+  // plain PCA and with the robust pass, over the surface samples (5k, seed 7, noise 0.2 x
+  // spacing, MST orientation as the pipeline's). Limits: measured + ~10 %.
+  using Model = SampleParams::OutlierModel;
+  struct Case {
+    const char* surface;
+    Model model;
+    double fraction;
+    int burst;
+    int plain10_min, rob10_max, rob30_max, rob60_max;
+  };
+  const Case cases[] = {
+      // measured plain PCA > 10 deg, robust > 10 / 30 / 60: 190, 58 / 0 / 0 (plain > 30 / 60: 2 / 2)
+      {"ellipsoid", Model::Spike, 0.05, 1, 171, 64, 1, 1},
+      {"ellipsoid", Model::Spike, 0.10, 1, 410, 288, 8, 3},  // 456, 262 / 7 / 2 (plain 14 / 6)
+      {"ellipsoid", Model::Spike, 0.05, 8, 270, 84, 11, 1},  // 300, 76 / 10 / 0 (plain 51 / 0)
+      {"ellipsoid", Model::Mixed, 0.10, 8, 555, 290, 26, 2}, // 617, 263 / 23 / 1 (plain 74 / 1)
+      {"monge", Model::Spike, 0.05, 1, 104, 28, 1, 1},       // 116, 25 / 0 / 0 (plain 0 / 0)
+      {"monge", Model::Spike, 0.05, 8, 245, 126, 25, 1},     // 273, 114 / 22 / 0 (plain 32 / 0)
+      {"monge", Model::Mixed, 0.10, 8, 325, 118, 18, 3},     // 361, 107 / 16 / 2 (plain 62 / 3)
+  };
+  for (const Case& c : cases) {
+    SampleParams sp;
+    sp.count = 5000;
+    sp.seed = 7;
+    sp.noise = 0.2;
+    sp.outlier_fraction = c.fraction;
+    sp.outlier_model = c.model;
+    sp.spike_burst = c.burst;
+    const auto surface = makeSurface(c.surface);
+    const SurfaceSamples s = sampleSurface(*surface, sp);
+    const NeighborGraph g = buildNeighborGraph(s.points, NeighborhoodParams::knn(20));
+    NormalParams off;
+    off.robust.enabled = false;
+    const OffCounts p = offCounts(s, estimateNormals(s.points, g, off).normals, surface->closed());
+    const OffCounts r = offCounts(s, estimateNormals(s.points, g).normals, surface->closed());
+    std::printf("%-9s %-5s %4.0f%% burst %d: of %d normals off > 10 / 30 / 60 deg: plain PCA %d / %d / %d, robust %d / "
+                "%d / %d; oriented %.2f%% / %.2f%%\n",
+                c.surface, toString(c.model), 100 * c.fraction, c.burst, r.evaluated, p.over10, p.over30, p.over60,
+                r.over10, r.over30, r.over60, 100 * p.oriented, 100 * r.oriented);
+    EXPECT_GE(p.over10, c.plain10_min) << c.surface << " " << toString(c.model) << " " << c.fraction << " " << c.burst;
+    EXPECT_LE(r.over10, c.rob10_max) << c.surface << " " << toString(c.model) << " " << c.fraction << " " << c.burst;
+    EXPECT_LE(r.over30, c.rob30_max) << c.surface << " " << toString(c.model) << " " << c.fraction << " " << c.burst;
+    EXPECT_LE(r.over60, c.rob60_max) << c.surface << " " << toString(c.model) << " " << c.fraction << " " << c.burst;
+    EXPECT_GE(r.oriented, 0.99) << c.surface << " " << toString(c.model) << " " << c.fraction << " " << c.burst;
+  }
 }
