@@ -28,8 +28,10 @@
 // spikes) and ~1.7-1.95x (bursts of 8); at 5 % in bursts of 8 it is 2.7-3.2x, and there the
 // robust fit is asserted >= 2x. The limits are measured + ~10 %.
 #include "jet_accuracy_eval.h"
+#include "support/crest_eval.h"
 
 #include <crest/analytic_surface.h>
+#include <crest/crest_lines.h>
 #include <crest/curvature.h>
 #include <crest/jet_fit.h>
 #include <crest/neighbor_graph.h>
@@ -321,6 +323,51 @@ TEST(JetRobustness, RobustNormalStartSurvivesTenPercentSpikes) {
   EXPECT_LE(def.k_min, 0.09);   // 0.0823 measured (outlier-free cloud 0.0845)
   EXPECT_LE(def.k_max, 0.07);   // 0.0632 measured
   EXPECT_GT(old.k_min, 0.15);   // 0.1886 measured: the failure the robust start removes
+}
+
+// The 20k ellipsoid's rim (its one salient crest line, as in test_crest_lines_accuracy) under
+// noise 0.2 x spacing and 5 % outliers in bursts of 8, default pipeline and crest lines. Measured
+// P / R, seed 1 (seeds 2, 3): Spike 0.963 / 0.947 (0.993 / 0.990, 0.993 / 0.891), Mixed 0.898 /
+// 0.895 (0.990 / 0.953, 0.962 / 0.986); with plain PCA starts Spike 0.967 / 0.915 (0.990 / 0.982,
+// 0.963 / 0.956), Mixed 0.906 / 0.930 (0.992 / 0.962, 0.950 / 0.982): the robust normal pass
+// moves the lines within the seed-to-seed spread, no systematic gain.
+TEST(JetRobustness, CrestLinesUnderSpikeAndMixedBursts) {
+  std::vector<Eigen::Vector3f> rim;
+  for (int i = 0; i < 8000; ++i) {
+    const double t = 2 * M_PI * i / 8000;
+    rim.push_back(Eigen::Vector3f(float(1.5 * std::cos(t)), float(std::sin(t)), 0.0f));
+  }
+  bool bar = true;
+  for (const Model m : {Model::Spike, Model::Mixed}) {
+    crest::SampleParams sp;
+    sp.count = 20000;
+    sp.seed = 1;
+    sp.noise = 0.2;
+    sp.outlier_fraction = 0.05;
+    sp.outlier_model = m;
+    sp.spike_burst = 8;
+    const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeEllipsoid(1.5, 1.0, 0.6), sp);
+    crest::CurvatureInput in;
+    in.points = &s.points;
+    const crest::CurvatureResult r = crest::computeCurvature(in, crest::CurvatureParams{});
+    const crest::CrestLines cl = crest::extractCrestLines(s.points, r.graph, r.field);
+    std::vector<int> keep;
+    for (int i = 0; i < s.size(); ++i)
+      if (!s.outlier[i]) keep.push_back(i);
+    Eigen::Matrix3Xf on(3, int(keep.size()));
+    for (int t = 0; t < int(keep.size()); ++t) on.col(t) = s.points.col(keep[t]);
+    const float tol = float(0.01 * crest_test::bboxDiagonal(on));
+    const crest_test::PR pr = crest_test::precisionRecall(crest_test::densify(cl, tol / 4), rim, tol);
+    std::printf("ellipsoid 20k noise 0.2 + 5%% %s bursts of 8: lines %d -> %d, P %.3f R %.3f\n", crest::toString(m),
+                cl.report.lines_before, cl.report.lines_after, pr.precision, pr.recall);
+    const double limit = m == Model::Spike ? 0.9 : 0.85;  // Mixed 0.898 / 0.895 measured
+    EXPECT_GE(pr.precision, limit) << crest::toString(m);
+    EXPECT_GE(pr.recall, limit) << crest::toString(m);
+    bar = bar && pr.precision >= 0.9 && pr.recall >= 0.9;
+  }
+  if (!bar)
+    std::printf("NOTE ellipsoid 20k crest lines under 5 %% outlier bursts: the noisy ellipsoid's 0.9 P / R "
+                "(test_crest_lines_accuracy) NOT met on Mixed bursts at seed 1 (asserted >= 0.85)\n");
 }
 
 TEST(JetRobustness, RobustBeatsPlainLeastSquaresOnSpikesEllipsoid) { robustVsPlain(0); }
