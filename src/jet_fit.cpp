@@ -95,6 +95,10 @@ void JetParams::validate() const {
   if (!(bias_sigma_factor >= 0.0)) throw std::invalid_argument("JetParams.bias_sigma_factor must be >= 0");
   if (!(bias_noise_threshold >= 0.0)) throw std::invalid_argument("JetParams.bias_noise_threshold must be >= 0");
   if (smoothing_neighbors < 0) throw std::invalid_argument("JetParams.smoothing_neighbors must be >= 0");
+  if (smoothing_order < 0 || smoothing_order > 2) throw std::invalid_argument("JetParams.smoothing_order must be 0, 1 or 2");
+  if (!(smoothing_sigma_floor >= 0.0)) throw std::invalid_argument("JetParams.smoothing_sigma_floor must be >= 0");
+  if (smoothing_iterations < 0) throw std::invalid_argument("JetParams.smoothing_iterations must be >= 0");
+  if (!(smoothing_debias >= 0.0)) throw std::invalid_argument("JetParams.smoothing_debias must be >= 0");
   if (!(smoothing_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.smoothing_outlier_cut must be >= 0");
   if (!(smoothing_noise_threshold >= 0.0))
     throw std::invalid_argument("JetParams.smoothing_noise_threshold must be >= 0");
@@ -393,14 +397,15 @@ double normalCurvatureAlong(const detail::JetCore& jc, const Eigen::Vector3d& t)
 // JetParams::quartic_neighbors: k_max / k_min of point i (the quadratic refits' on K1 samples,
 // along t_max / t_min) replaced by those of a degree-4 fit on the quartic_neighbors nearest
 // where the two differ significantly and the quartic agrees with itself on half as many.
-void quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen::Vector3d& t_max,
-                  const Eigen::Vector3d& t_min, const JetParams& params) {
+// Returns which components were replaced (bit 0: k_max, bit 1: k_min).
+int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen::Vector3d& t_max,
+                 const Eigen::Vector3d& t_min, const JetParams& params) {
   const int K4 = std::min(f.samples - 1, params.quartic_neighbors), Kh = std::max(K1, K4 / 2);
-  if (Kh >= K4) return;
+  if (Kh >= K4) return 0;
   JetParams p4 = params;
   p4.degree = 4;
   const detail::JetCore j4 = f.fitPrefix(K4 + 1, p4, false, 4);
-  if (j4.quality != EstimateQuality::Ok || j4.degree != 4) return;
+  if (j4.quality != EstimateQuality::Ok || j4.degree != 4) return 0;
   float* ks[2] = {&out.k_max[i], &out.k_min[i]};
   float* ss[2] = {&out.sigma_k_max[i], &out.sigma_k_min[i]};
   const Eigen::Vector3d* ts[2] = {&t_max, &t_min};
@@ -413,9 +418,10 @@ void quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eige
     take[a] = std::isfinite(k4[a]) && std::isfinite(s4[a]) && d * d > params.quartic_gate * params.quartic_gate * s4[a] * s4[a];
     any |= take[a];
   }
-  if (!any) return;
+  if (!any) return 0;
   const detail::JetCore jh = f.fitPrefix(Kh + 1, p4, false, 4);
-  if (jh.quality != EstimateQuality::Ok || jh.degree != 4) return;
+  if (jh.quality != EstimateQuality::Ok || jh.degree != 4) return 0;
+  int replaced = 0;
   for (int a = 0; a < 2; ++a) {
     if (!take[a]) continue;
     const double kh = normalCurvatureAlong(jh, *ts[a]), sh = detail::curvatureSigmaAlong(jh, *ts[a]);
@@ -424,9 +430,11 @@ void quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eige
     if (!(std::isfinite(kh) && d * d <= params.quartic_consistency * params.quartic_consistency * var)) continue;
     *ks[a] = static_cast<float>(k4[a]);
     *ss[a] = static_cast<float>(s4[a]);
+    replaced |= 1 << a;
   }
   // Both taken along fixed directions: keep the order (an umbilic-like point if it flipped).
   if (out.k_min[i] > out.k_max[i]) out.k_min[i] = out.k_max[i] = 0.5f * (out.k_min[i] + out.k_max[i]);
+  return replaced;
 }
 
 // JetParams::bias_kappa_radius: the bias of the refits (quadratic + osculating-circle
@@ -522,78 +530,198 @@ Eigen::Matrix3d rotationOnto(const Eigen::Vector3d& a, const Eigen::Vector3d& b)
   return Eigen::Matrix3d::Identity() + vx + vx * vx / (1.0 + c);
 }
 
-// JetParams::smoothing_neighbors: the shape operator of every valid point averaged over itself
-// and its nearest graph neighbours (read from a copy, so the result does not depend on the
-// visit order or the thread count).
-void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& graph, CurvatureField& field, int M,
-                          double cut, int threads, const std::vector<char>* subset) {
+// JetParams::smoothing_neighbors: the shape operator of every valid point replaced by a local
+// polynomial regression (JetParams::smoothing_order) of the shape operators of itself and its
+// nearest neighbours, each transported into its tangent plane (read from a copy, so the result
+// does not depend on the visit order or the thread count). `fit_radius` (2 per point, may be
+// null): the radius of the fit each of k_max / k_min came from (0: a fit without the quadratic's
+// bias), for JetParams::smoothing_debias.
+void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& graph, CurvatureField& field,
+                          const JetParams& prm, const std::vector<float>* fit_radius, int threads,
+                          const std::vector<char>* subset) {
   const int n = field.size();
-  const Eigen::Matrix3Xf t_max = field.t_max, t_min = field.t_min;
+  const int M = prm.smoothing_neighbors;
+  const double cut = prm.smoothing_outlier_cut;
+  const Eigen::Matrix3Xf t_max = field.t_max, t_min = field.t_min, normal = field.normal;
   const Eigen::VectorXf k_max = field.k_max, k_min = field.k_min;
-#pragma omp parallel for schedule(static) num_threads(detail::resolveThreads(threads))
-  for (int i = 0; i < n; ++i) {
-    if (!field.valid(i) || (subset && !(*subset)[i])) continue;
-    const int m = std::min(M, graph.degree(i));
-    if (m <= 0) continue;
-    const Eigen::Vector3d np = field.normal.col(i).cast<double>(), pi = pts.col(i).cast<double>();
-    const double h2 = (pts.col(graph.begin(i)[m - 1]).cast<double>() - pi).squaredNorm();
-    if (!(h2 > 0.0)) continue;
-    // JetParams::smoothing_outlier_cut: the inverse-variance weights trust a fit's own sigma, so
-    // one wild fit with a small sigma (a neighbour, often a spike itself, that fitted a burst of
-    // spikes) would take the mean over; neighbours whose k_max or k_min lies more than cut x
-    // 1.4826 MAD from the neighbourhood's median are left out.
-    double med[2] = {0.0, 0.0}, lim[2] = {INFINITY, INFINITY};
-    if (cut > 0.0) {
-      double vals[2][64], dev[64];
-      int c = 0;
-      for (int t = -1; t < m && c < 64; ++t) {
-        const int j = t < 0 ? i : graph.begin(i)[t];
-        if (!field.valid(j) || !(field.normal.col(j).cast<double>().dot(np) >= 0.5)) continue;
-        vals[0][c] = k_max[j];
-        vals[1][c] = k_min[j];
-        ++c;
+  const Eigen::VectorXf sig_max = field.sigma_k_max, sig_min = field.sigma_k_min;
+  std::vector<char> ok(n);
+  for (int i = 0; i < n; ++i) ok[i] = field.valid(i);
+  const int nt = detail::resolveThreads(threads);
+#pragma omp parallel num_threads(nt)
+  {
+    RingGatherer gather(n);
+    std::vector<int> use;
+    std::vector<double> v0, v1, dev, res;
+    struct Row {
+      Eigen::Matrix<double, 6, 1> q;
+      Eigen::Vector3d val;
+      double w, s, rw;
+    };
+    std::vector<Row, Eigen::aligned_allocator<Row>> rows;
+#pragma omp for schedule(dynamic, 64)
+    for (int i = 0; i < n; ++i) {
+      if (!ok[i] || (subset && !(*subset)[i])) continue;
+      // The M nearest (graph rows, or rings of the graph: the same set for the subset marks).
+      const std::vector<int>& nb = gather.gather(pts, graph, i, M, 8);
+      const int m = static_cast<int>(nb.size());
+      if (m <= 0) continue;
+      const Eigen::Vector3d np = normal.col(i).cast<double>(), pi = pts.col(i).cast<double>();
+      const double h2 = (pts.col(nb[m - 1]).cast<double>() - pi).squaredNorm();
+      if (!(h2 > 0.0)) continue;
+      // JetParams::smoothing_outlier_cut: the inverse-variance weights trust a fit's own sigma, so
+      // one wild fit with a small sigma (a neighbour, often a spike itself, that fitted a burst of
+      // spikes) would take the mean over; neighbours whose k_max or k_min lies more than cut x
+      // 1.4826 MAD from the neighbourhood's median are left out.
+      use.clear();
+      for (int t = -1; t < m; ++t) {
+        const int j = t < 0 ? i : nb[t];
+        if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
       }
-      if (c >= 5)
+      double med[2] = {0.0, 0.0}, lim[2] = {INFINITY, INFINITY};
+      const int c = static_cast<int>(use.size());
+      if (cut > 0.0 && c >= 5) {
+        v0.resize(c);
+        v1.resize(c);
+        dev.resize(c);
+        for (int q = 0; q < c; ++q) {
+          v0[q] = k_max[use[q]];
+          v1[q] = k_min[use[q]];
+        }
         for (int a = 0; a < 2; ++a) {
-          std::nth_element(vals[a], vals[a] + c / 2, vals[a] + c);
-          med[a] = vals[a][c / 2];
-          for (int q = 0; q < c; ++q) dev[q] = std::abs(vals[a][q] - med[a]);
-          std::nth_element(dev, dev + c / 2, dev + c);
+          std::vector<double>& v = a ? v1 : v0;
+          std::nth_element(v.begin(), v.begin() + c / 2, v.end());
+          med[a] = v[c / 2];
+          for (int q = 0; q < c; ++q) dev[q] = std::abs(v[q] - med[a]);
+          std::nth_element(dev.begin(), dev.begin() + c / 2, dev.end());
           if (dev[c / 2] > 0.0) lim[a] = cut * 1.4826 * dev[c / 2];
         }
+      }
+      Eigen::Vector3d u = t_max.col(i).cast<double>();
+      u = (u - u.dot(np) * np).normalized();
+      const Eigen::Vector3d v = np.cross(u);
+      const double h = std::sqrt(h2);
+      // Weighted least squares of the three tangent components (s_uu, s_uv, s_vv) on the
+      // monomials 1, x, y, x^2, x y, y^2 (up to smoothing_order) of the tangent coordinates / h.
+      rows.clear();
+      for (const int j : use) {
+        if (std::abs(k_max[j] - med[0]) > lim[0] || std::abs(k_min[j] - med[1]) > lim[1]) continue;
+        const Eigen::Vector3d nq = normal.col(j).cast<double>();
+        const Eigen::Vector3d a = t_max.col(j).cast<double>(), b = t_min.col(j).cast<double>();
+        const Eigen::Matrix3d Rq = rotationOnto(nq, np);
+        const Eigen::Matrix3d Sq =
+            Rq * (double(k_max[j]) * a * a.transpose() + double(k_min[j]) * b * b.transpose()) * Rq.transpose();
+        const Eigen::Vector3d d = pts.col(j).cast<double>() - pi;
+        Row row;
+        row.w = std::exp(-2.0 * d.squaredNorm() / h2);
+        const double s2 = double(sig_max[j]) * sig_max[j] + double(sig_min[j]) * sig_min[j];
+        row.s = s2 > 0.0 && std::isfinite(s2) ? std::sqrt(s2) : 0.0;
+        if (row.s > 0.0) row.w /= s2;
+        const double x = d.dot(u) / h, y = d.dot(v) / h;
+        row.q << 1.0, x, y, x * x, x * y, y * y;
+        row.val = Eigen::Vector3d(u.dot(Sq * u), u.dot(Sq * v), v.dot(Sq * v));
+        row.rw = 1.0;
+        rows.push_back(row);
+      }
+      const int cnt = static_cast<int>(rows.size());
+      if (cnt == 0) continue;
+      // No fit weighs more than 1 / smoothing_sigma_floor^2 times one of the ring's median sigma:
+      // a fit that matched a burst of spikes exactly reads sigma ~ 1e-13 and would take over
+      // any ring it is in (5k Monge, seed 2, 5 % bursts of 8: k_pair 1.06 over 250 without this).
+      if (prm.smoothing_sigma_floor > 0.0) {
+        dev.clear();
+        for (const Row& row : rows)
+          if (row.s > 0.0) dev.push_back(row.s);
+        if (!dev.empty()) {
+          std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+          const double floor = prm.smoothing_sigma_floor * dev[dev.size() / 2];
+          for (Row& row : rows)
+            if (row.s > 0.0 && row.s < floor) {
+              row.w *= (row.s * row.s) / (floor * floor);
+              row.s = floor;
+            }
+        }
+      }
+      Eigen::Matrix<double, 6, 6> N;
+      Eigen::Matrix<double, 6, 3> R, C;
+      int order = 0;
+      // JetParams::smoothing_iterations: Tukey reweighting on the residuals against the
+      // regression (in units of each fit's sigma, scale 1.4826 MAD): a ring of 250 holds wild
+      // fits the median cut keeps where k itself varies (a burst of spikes next to a bump).
+      for (int it = 0;; ++it) {
+        N.setZero();
+        R.setZero();
+        for (const Row& row : rows) {
+          const double w = row.w * row.rw;
+          N.noalias() += w * row.q * row.q.transpose();
+          R.noalias() += w * row.q * row.val.transpose();
+        }
+        if (!(N(0, 0) > 0.0)) break;
+        // The highest order the neighbourhood supports (a one-sided ring at a border, few valid
+        // neighbours): lower orders where the normal matrix is near singular.
+        C.setZero();
+        order = std::min(prm.smoothing_order, 2);
+        for (; order >= 0; --order) {
+          const int nc = order == 0 ? 1 : order == 1 ? 3 : 6;
+          if (cnt < 2 * nc) continue;
+          const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
+          const Eigen::LDLT<Eigen::MatrixXd> ldlt(Nn);
+          if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-8)) continue;
+          C.topRows(nc) = ldlt.solve(R.topRows(nc));
+          break;
+        }
+        if (order < 0) C.row(0) = R.row(0) / N(0, 0);
+        if (it >= prm.smoothing_iterations) break;
+        res.resize(cnt);
+        for (int q = 0; q < cnt; ++q) {
+          const Eigen::Vector3d e = rows[q].val - C.transpose() * rows[q].q;
+          res[q] = rows[q].s > 0.0 ? std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]) / rows[q].s : 0.0;
+        }
+        dev.assign(res.begin(), res.end());
+        std::nth_element(dev.begin(), dev.begin() + cnt / 2, dev.end());
+        const double scale = 1.4826 * dev[cnt / 2] * 4.685;
+        if (!(scale > 0.0)) break;
+        for (int q = 0; q < cnt; ++q) {
+          const double t = res[q] / scale;
+          rows[q].rw = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+        }
+      }
+      if (!(N(0, 0) > 0.0)) continue;
+      Eigen::Matrix2d S2;
+      S2 << C(0, 0), C(0, 1), C(0, 1), C(0, 2);
+      if (order == 2 && prm.smoothing_debias > 0.0 && fit_radius) {
+        // A quadratic height fit over a disc of radius r reads the shape operator plus
+        // r^2 / 16 times its Laplacian (the quartic terms of the height projected on the
+        // quadratic ones); the regression's second-order terms estimate that Laplacian.
+        Eigen::Vector3d lap = 2.0 * (C.row(3) + C.row(5)).transpose() / h2;
+        if (prm.smoothing_debias_gate > 0.0) {
+          // Shrunk by L^2 / (L^2 + gate^2 var): var = a^T N^-1 a, the Laplacian's variance if the
+          // fits' errors were independent with the variances the weights assume (they are
+          // correlated: the gate absorbs that factor), so a Laplacian that is noise (the sphere's)
+          // corrects little.
+          Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
+          a[3] = a[5] = 2.0 / h2;
+          const double var = a.dot(N.ldlt().solve(a));
+          const double g2 = prm.smoothing_debias_gate * prm.smoothing_debias_gate * std::max(var, 0.0);
+          for (int c = 0; c < 3; ++c) lap[c] *= lap[c] * lap[c] / (lap[c] * lap[c] + g2 + 1e-300);
+        }
+        const double r1 = (*fit_radius)[2 * i], r2 = (*fit_radius)[2 * i + 1];
+        const double f1 = prm.smoothing_debias * r1 * r1 / 16.0, f2 = prm.smoothing_debias * r2 * r2 / 16.0;
+        S2(0, 0) -= f1 * lap[0];
+        S2(1, 1) -= f2 * lap[2];
+        S2(0, 1) -= 0.5 * (f1 + f2) * lap[1];
+        S2(1, 0) = S2(0, 1);
+      }
+      if (!S2.allFinite()) continue;
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S2);
+      Eigen::Vector3d tm = (es.eigenvectors()(0, 1) * u + es.eigenvectors()(1, 1) * v).normalized();
+      if (!tm.allFinite()) continue;
+      if (tm.dot(u) < 0.0) tm = -tm;  // keep the orientation e was taken in
+      field.k_min[i] = static_cast<float>(es.eigenvalues()[0]);
+      field.k_max[i] = static_cast<float>(es.eigenvalues()[1]);
+      field.t_max.col(i) = tm.cast<float>();
+      field.t_min.col(i) = np.cross(tm).cast<float>();
     }
-    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-    double W = 0.0;
-    for (int t = -1; t < m; ++t) {
-      const int j = t < 0 ? i : graph.begin(i)[t];
-      if (!field.valid(j)) continue;
-      const Eigen::Vector3d nq = field.normal.col(j).cast<double>();
-      if (!(nq.dot(np) >= 0.5)) continue;
-      if (std::abs(k_max[j] - med[0]) > lim[0] || std::abs(k_min[j] - med[1]) > lim[1]) continue;
-      const Eigen::Vector3d a = t_max.col(j).cast<double>(), b = t_min.col(j).cast<double>();
-      const Eigen::Matrix3d R = rotationOnto(nq, np);
-      const Eigen::Matrix3d Sq = R * (double(k_max[j]) * a * a.transpose() + double(k_min[j]) * b * b.transpose()) * R.transpose();
-      double w = std::exp(-2.0 * (pts.col(j).cast<double>() - pi).squaredNorm() / h2);
-      const double s2 = double(field.sigma_k_max[j]) * field.sigma_k_max[j] + double(field.sigma_k_min[j]) * field.sigma_k_min[j];
-      if (s2 > 0.0 && std::isfinite(s2)) w /= s2;
-      S += w * Sq;
-      W += w;
-    }
-    if (!(W > 0.0)) continue;
-    S /= W;
-    Eigen::Vector3d u = t_max.col(i).cast<double>();
-    u = (u - u.dot(np) * np).normalized();
-    const Eigen::Vector3d v = np.cross(u);
-    Eigen::Matrix2d S2;
-    S2 << u.dot(S * u), u.dot(S * v), v.dot(S * u), v.dot(S * v);
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S2);
-    Eigen::Vector3d tm = (es.eigenvectors()(0, 1) * u + es.eigenvectors()(1, 1) * v).normalized();
-    if (!tm.allFinite()) continue;
-    if (tm.dot(u) < 0.0) tm = -tm;  // keep the orientation e was taken in
-    field.k_min[i] = static_cast<float>(es.eigenvalues()[0]);
-    field.k_max[i] = static_cast<float>(es.eigenvalues()[1]);
-    field.t_max.col(i) = tm.cast<float>();
-    field.t_min.col(i) = np.cross(tm).cast<float>();
   }
 }
 
@@ -675,11 +803,12 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       mark[i] = 2;
       in_only[i] = 1;
     }
-    if (params.adaptive_scale && params.smoothing_neighbors > 0)
-      for (const int i : *only) {
-        const int m = std::min(params.smoothing_neighbors, graph.degree(i));
-        for (int t = 0; t < m; ++t) mark[graph.begin(i)[t]] = 2;
-      }
+    if (params.adaptive_scale && params.smoothing_neighbors > 0) {
+      RingGatherer gather(n);  // the neighbours smoothShapeOperators gathers
+      for (const int i : *only)
+        if (points.col(i).allFinite())
+          for (const int j : gather.gather(points, graph, i, params.smoothing_neighbors, 8)) mark[j] = 2;
+    }
     if (params.adaptive_scale)
       for (int i = 0; i < n; ++i)
         if (mark[i] == 2)
@@ -750,6 +879,9 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // Refits overwrite the first jets in place: pass 2 reads field only at the point it writes
   // (the neighbourhood medians read eta / spacing), so no copy of the field is needed.
   CurvatureField& out = field;
+  // JetParams::smoothing_debias: the radius of the fit each principal curvature comes from.
+  const bool smooth = curv && prm.smoothing_neighbors > 0 && cloud_noise > prm.smoothing_noise_threshold;
+  std::vector<float> fit_radius(smooth && prm.smoothing_debias > 0.0 ? 2 * std::size_t(n) : 0, 0.0f);
   forEachPoint(points, normal_guess, graph, nullptr, threads, only ? refit_order : order, progress, f1, 1.0,
                [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
@@ -849,7 +981,10 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       const int nq = static_cast<int>(std::min<double>(avail, std::floor(M_PI * r * r))) + 1;
       biasCorrect(f, out, i, na, nq, t_max, t_min, params, pk);
     }
-    if (prm.quartic_neighbors > 0) quarticCheck(f, out, i, K1, t_max, t_min, params);
+    const int replaced = prm.quartic_neighbors > 0 ? quarticCheck(f, out, i, K1, t_max, t_min, params) : 0;
+    if (!fit_radius.empty())
+      for (int a = 0; a < 2; ++a)
+        fit_radius[2 * i + a] = replaced & (1 << a) ? 0.0f : static_cast<float>(f.ws.d.col(na[a] - 1).norm());
     // e along the stored directions from degree-3 fits on wider neighbourhoods: e_min (and
     // e_max if not directional) on the extremality_factor x K1 nearest, e_max on as many samples
     // in an ellipse elongated along t_max (JetParams::extremality_anisotropy).
@@ -869,8 +1004,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
         out.e_max[i] = static_cast<float>(detail::extremalityAlong(jd, t_max));
     }
   });
-  if (curv && prm.smoothing_neighbors > 0 && cloud_noise > prm.smoothing_noise_threshold)
-    smoothShapeOperators(points, graph, field, prm.smoothing_neighbors, prm.smoothing_outlier_cut, threads,
+  if (smooth)
+    smoothShapeOperators(points, graph, field, prm, fit_radius.empty() ? nullptr : &fit_radius, threads,
                          only ? &in_only : nullptr);
   return finish();
 }

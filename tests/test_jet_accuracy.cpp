@@ -169,6 +169,34 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
         "least squares (2 %% box outliers; see test_jet_robustness)\n");
 }
 
+TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
+  // JetParams::smoothing_order 2 over 250 neighbours with the Laplacian de-biasing and the sigma
+  // floor (opt-in; the default keeps the mean over 16, see JetParams::smoothing_neighbors for why).
+  // Measured (seed 7, 0.2 x spacing + 2 % box outliers), k_max / k_min, |e_max| / |e_min|:
+  // ellipsoid 0.0427 / 0.0665, 0.297 / 0.372 (default 0.0615 / 0.0852, 0.293 / 0.383); Monge
+  // 0.0775 / 0.1212, 0.553 / 0.383 (0.0928 / 0.1398, 0.587 / 0.397); sphere 0.033 / 0.040,
+  // torus 0.032 / 0.064 (0.054 / 0.057, 0.052 / 0.091). Asserted at measured + ~10 %.
+  crest::CurvatureParams cp;
+  cp.jet.smoothing_neighbors = 250;
+  cp.jet.smoothing_order = 2;
+  cp.jet.smoothing_debias = 1.0;
+  cp.jet.smoothing_sigma_floor = 0.5;
+  const struct { const char* name; double k_max, k_min, e_max, e_min; } cases[] = {
+      {"ellipsoid", 0.047, 0.073, 0.33, 0.41}, {"monge", 0.085, 0.133, 0.61, 0.42}};
+  for (const auto& c : cases) {
+    const auto m = run(c.name, 0.2, 0.02, cp, "(quadratic smoothing)");
+    EXPECT_EQ(m.invalid, 0) << c.name;
+    EXPECT_LE(m.k_max, c.k_max) << c.name;
+    EXPECT_LE(m.k_min, c.k_min) << c.name;
+    EXPECT_LE(m.e_max, c.e_max) << c.name;
+    EXPECT_LE(m.e_min, c.e_min) << c.name;
+    EXPECT_GE(m.outward, 0.99) << c.name;
+  }
+  if (!::testing::Test::HasFailure())
+    std::printf("NOTE issue 3 noisy k bar 0.05 with the opt-in quadratic smoothing: met on the ellipsoid k_max only; "
+                "ellipsoid k_min, Monge k_max / k_min not met\n");
+}
+
 TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
   // noisy_scale = Noise (the default before Auto): K from the noise level alone. Robust vs plain
   // least squares measured 1.29x (ellipsoid), 1.02x (Monge).

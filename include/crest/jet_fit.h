@@ -221,30 +221,86 @@ struct JetParams {
   double bias_min_ratio = 2.0;
   double bias_sigma_factor = 1.7;
   double bias_noise_threshold = 0.05;
-  /// curvature_scale: after the refits each point's shape operator is replaced by the weighted
-  /// mean of those of itself and its smoothing_neighbors nearest graph neighbours (0 = off),
-  /// each rotated into the point's tangent plane by the minimal rotation between the normals
-  /// (neighbours whose normal is more than 60 degrees off, or invalid, left out), weights
-  /// exp(-2 d^2 / d_M^2) (d_M the distance of the farthest one) / (sigma_k_max^2 +
-  /// sigma_k_min^2), the fits' own noise. The refits' k errors at this noise are mostly
-  /// variance (the spread matches the predicted sigma_k), and neighbouring fits, though they
-  /// share most samples, do not share all of it. Measured, 5k, 0.2 x spacing + 2 % outliers
-  /// (k_max / k_min relative L2; tests/test_jet_accuracy): curvature path alone ellipsoid
-  /// 0.068 / 0.099, Monge 0.130 / 0.184; + quartic check 0.077 / 0.106, 0.095 / 0.146;
-  /// + smoothing over 8 / 16 / 24 / 32 neighbours 0.066 / 0.091, 0.061 / 0.085, 0.058 / 0.081,
-  /// 0.056 / 0.077 (ellipsoid) and 0.089 / 0.140, 0.093 / 0.140, 0.099 / 0.142, 0.105 / 0.145
-  /// (Monge); smoothing alone hurts the Monge (16: 0.144 / 0.191), whose quadratic k is biased.
-  /// 16 is the compromise. sigma_k_max / sigma_k_min stay those of the fits (an upper bound of
-  /// the smoothed field's noise: the fits' errors are correlated, so the gain is not modelled).
+  /// curvature_scale: after the refits each point's shape operator is replaced by a local
+  /// regression (smoothing_order) of those of itself and its smoothing_neighbors nearest
+  /// (0 = off; graph rows, or the graph's rings beyond its degree), each rotated into the
+  /// point's tangent plane by the minimal rotation between the normals (neighbours whose normal
+  /// is more than 60 degrees off, or invalid, left out), weights exp(-2 d^2 / d_M^2) (d_M the
+  /// distance of the farthest one) / (sigma_k_max^2 + sigma_k_min^2), the fits' own noise. The
+  /// refits' k errors at this noise are mostly variance (the spread matches the predicted
+  /// sigma_k), correlated over ~3-6 spacings (neighbouring fits share most samples: 5k noisy
+  /// ellipsoid, error autocorrelation 0.9 at 1 spacing, 0.5 at 3, ~0 beyond 6), so only a ring
+  /// wider than that averages it out, and over such a ring the weighted mean is biased where k
+  /// varies (the ellipsoid's k_max, the Monge bumps); a quadratic regression of the tensor
+  /// field over the same ring is not, to second order. Measured, 5k, 0.2 x spacing + 2 %
+  /// outliers, k_max / k_min relative L2 (tests/test_jet_accuracy; seed 7):
+  /// | smoothing                    | ellipsoid     | Monge         | sphere        | torus         |
+  /// | none (quartic check only)    | 0.078 / 0.106 | 0.095 / 0.146 | 0.073 / 0.072 | 0.088 / 0.106 |
+  /// | mean over 16 (the old default)| 0.062 / 0.085 | 0.093 / 0.140 | 0.054 / 0.057 | 0.052 / 0.091 |
+  /// | mean over 64 / 128           | 0.066 / 0.071, 0.114 / 0.072 | 0.138 / 0.164, 0.210 / 0.218 | | |
+  /// | quadratic over 160           | 0.052 / 0.076 | 0.081 / 0.129 | 0.043 / 0.048 | 0.036 / 0.065 |
+  /// | quadratic over 200           | 0.050 / 0.072 | 0.087 / 0.131 | 0.037 / 0.044 | 0.032 / 0.062 |
+  /// | quadratic over 250           | 0.052 / 0.069 | 0.098 / 0.136 | 0.032 / 0.039 | 0.030 / 0.059 |
+  /// | quadratic 250 + debias 1, gate 10 (opt-in)  | 0.043 / 0.067 | 0.078 / 0.121 | 0.033 / 0.040 | 0.032 / 0.064 |
+  /// A cubic regression (over 100-400) was no better than the quadratic (ellipsoid 0.063 /
+  /// 0.059 at 400, Monge 0.076 / 0.128 at 128). Smaller refits under the wider regression
+  /// (scale_neighbors 100 / 60) lost: ellipsoid k_min 0.082 / 0.173 at 250.
+  /// sigma_k_max / sigma_k_min stay those of the fits (an upper bound of the smoothed field's
+  /// noise: the gain is not modelled; the 5k noisy sphere's spread reads ~0.55 of it).
   /// Only on clouds noisier than smoothing_noise_threshold (the cloud noise ratio of
   /// noisy_scale Auto, ~ sigma / spacing; 0.2 x spacing reads 0.17): at low noise the refits' k
-  /// errors are bias, which the smoothing spreads (Monge, 0.01 / 0.03 x spacing: 0.048 / 0.059
-  /// -> 0.069 / 0.080 and 0.049 / 0.057 -> 0.084 / 0.098 with it), while the quartic check alone
-  /// helps there too (0.059 / 0.068 -> 0.048 / 0.059, 0.071 / 0.087 -> 0.049 / 0.057; ellipsoid
-  /// 0.037 / 0.038 -> 0.036 / 0.030, 0.044 / 0.049 -> 0.040 / 0.039). 0.05: the threshold of the
-  /// extremality post-pass (CurvatureParams::extremality_mode).
+  /// errors are bias, which the (16-neighbour mean) smoothing spread (Monge, 0.01 / 0.03 x
+  /// spacing: 0.048 / 0.059 -> 0.069 / 0.080 and 0.049 / 0.057 -> 0.084 / 0.098 with it), while
+  /// the quartic check alone helps there too (0.059 / 0.068 -> 0.048 / 0.059, 0.071 / 0.087 ->
+  /// 0.049 / 0.057; ellipsoid 0.037 / 0.038 -> 0.036 / 0.030, 0.044 / 0.049 -> 0.040 / 0.039).
+  /// 0.05: the threshold of the extremality post-pass (CurvatureParams::extremality_mode).
+  /// Not the default yet (opt-in: smoothing_neighbors 250, smoothing_order 2, smoothing_debias 1,
+  /// smoothing_sigma_floor 0.5): the 20k crest lines hold (tests/test_crest_lines_accuracy, noisy
+  /// P / R ellipsoid 0.956 / 0.966 -> 1.000 / 1.000, + 2 % outliers 0.962 / 0.965 -> 0.967 /
+  /// 0.992; Monge 0.920 / 0.817 -> 0.934 / 0.798, + outliers 0.882 / 0.849 -> 0.886 / 0.849), but
+  /// the README demo (data/part_scan.ply, a CAD-like scan) goes from 15 lines (12 / 3, length
+  /// 19.9) to 29 (21 / 8, 19.5): a ring of 250 reaches across its fillets and edges (a tighter
+  /// normal cut, 0.9 instead of 0.5, gave 22; without the de-biasing 35 / 21). It needs a
+  /// feature-aware ring first (the extremality post-pass's normal cut, ExtremalityParams).
   int smoothing_neighbors = 16;
   double smoothing_noise_threshold = 0.05;
+  /// Order of the smoothing's local regression in the tangent coordinates: 0 the weighted mean
+  /// (the default before 2; see above), 1 linear, 2 quadratic. Falls back to a lower order where
+  /// the ring cannot support it (a one-sided ring at a border, few valid neighbours).
+  int smoothing_order = 0;
+  /// Tukey reweightings of the smoothing's regression (0 = plain weighted least squares) on the
+  /// residuals of each neighbour's tensor against it, in units of that fit's sigma (scale 1.4826
+  /// MAD). Not the default: with the outlier cut and the sigma floor below it gains nothing on the
+  /// issue-3 clouds (2 iterations: ellipsoid 0.043 / 0.067 -> 0.044 / 0.066, Monge 0.077 / 0.121
+  /// -> 0.078 / 0.121, torus k_max 0.032 -> 0.034) and little on 5 % spike bursts (Monge, seed 2,
+  /// k_pair 0.110 -> 0.105).
+  int smoothing_iterations = 0;
+  /// In the smoothing's weights no fit's sigma counts as less than smoothing_sigma_floor x the
+  /// median over the ring (0 = off, the default: the mean over 16 has smoothing_outlier_cut; 0.5
+  /// with the quadratic over 250, which needs it): a fit that matched a burst of spikes exactly reads
+  /// sigma ~ 1e-13 and took over every ring it was in (5k Monge, seed 2, 5 % bursts of 8, over
+  /// 250: k_pair 1.06 without the floor, 0.110 with it; 0.097 without the outliers). The issue-3
+  /// table moves by < 0.2 %.
+  double smoothing_sigma_floor = 0.0;
+  /// De-biasing of the quadratic smoothing (0 = off; 1 = the theory's factor): a quadratic
+  /// height fit over a disc of radius r reads the shape operator plus r^2 / 16 times its
+  /// (component-wise) Laplacian (the quartic terms of the height projected on the quadratic
+  /// ones; the osculating-circle correction already removed the sphere's part), so the smoothed
+  /// tensor loses smoothing_debias x r^2 / 16 x the Laplacian of the regression's quadratic
+  /// terms, r the radius of the refit each of k_max / k_min came from (0 where the quartic
+  /// check replaced it). Each component of the Laplacian is shrunk by L^2 / (L^2 + gate^2 var),
+  /// var its variance as the regression's weights model it (the fits' errors are correlated, so
+  /// the gate absorbs a factor): the sphere's Laplacian is noise. Measured (same cases as above,
+  /// quadratic over 200): debias 1 without gate ellipsoid 0.051 / 0.082, Monge 0.071 / 0.118,
+  /// sphere 0.052 / 0.060, torus 0.042 / 0.083; gate 2 / 5 / 10: ellipsoid 0.051 / 0.077, 0.050
+  /// / 0.073, 0.049 / 0.072, Monge 0.071 / 0.118, 0.071 / 0.118, 0.072 / 0.120, sphere 0.046 /
+  /// 0.054, 0.041 / 0.048, 0.039 / 0.045, torus 0.041 / 0.080, 0.037 / 0.073, 0.034 / 0.065;
+  /// debias 1.5 lost on the ellipsoid (gate 10: 0.055 / 0.072). Seeds 1 / 2 (ellipsoid, Monge),
+  /// quadratic over 200 -> + debias 1 gate 10: 0.051 / 0.070 -> 0.051 / 0.071, 0.095 / 0.133 ->
+  /// 0.087 / 0.118; 0.057 / 0.055 -> 0.050 / 0.056, 0.083 / 0.119 -> 0.074 / 0.111; over 250:
+  /// 0.043 / 0.065, 0.092 / 0.120; 0.047 / 0.051, 0.079 / 0.116.
+  double smoothing_debias = 0.0;
+  double smoothing_debias_gate = 10.0;
   /// The smoothing leaves out neighbours whose k_max or k_min is more than smoothing_outlier_cut
   /// x 1.4826 MAD from the median over the smoothed neighbourhood (0 = off): the weights trust
   /// each fit's own sigma, and a fit that latched onto a burst of spikes can be wild with a
