@@ -181,17 +181,9 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
   cp.jet.smoothing_order = 2;
   cp.jet.smoothing_debias = 1.0;
   cp.jet.smoothing_sigma_floor = 0.5;
-  const struct { const char* name; double k_max, k_min, e_max, e_min; } cases[] = {
-      {"ellipsoid", 0.047, 0.073, 0.33, 0.41}, {"monge", 0.085, 0.133, 0.61, 0.42}};
-  for (const auto& c : cases) {
-    const auto m = run(c.name, 0.2, 0.02, cp, "(quadratic smoothing)");
-    EXPECT_EQ(m.invalid, 0) << c.name;
-    EXPECT_LE(m.k_max, c.k_max) << c.name;
-    EXPECT_LE(m.k_min, c.k_min) << c.name;
-    EXPECT_LE(m.e_max, c.e_max) << c.name;
-    EXPECT_LE(m.e_min, c.e_min) << c.name;
-    EXPECT_GE(m.outward, 0.99) << c.name;
-  }
+  // No plain least-squares comparison here (ls_ratio 0): the opt-in's ratio is not a bar.
+  expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.33, 0.41, 0.0, 0.0}, {"monge", 0.085, 0.133, 0.61, 0.42, 0.0, 0.0}},
+                    cp, "(quadratic smoothing)", nullptr);
   if (!::testing::Test::HasFailure())
     std::printf("NOTE issue 3 noisy k bar 0.05 with the opt-in quadratic smoothing: met on the ellipsoid k_max only; "
                 "ellipsoid k_min, Monge k_max / k_min not met\n");
