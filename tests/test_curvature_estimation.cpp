@@ -534,6 +534,46 @@ TEST(Curvature, GivenGraphNormalGuessesAndIndices) {
   expectInvalid([&] { crest::computeCurvature(gi); }, "computeCurvature: index 17 given twice");
 }
 
+// A subset on a noisy cloud with box outliers, with the defaults and with the opt-in quadratic
+// smoothing over 250 neighbours (JetParams::smoothing_order 2, which gathers its rings through
+// the graph, further than the post-pass ring): each subset point keeps the whole cloud's bits,
+// at 1 and 2 threads. Measured at 93de574: 0 of ~80 points differ in either setting.
+TEST(Curvature, IndicesOnANoisyCloudWithOutliersKeepTheWholeCloudsBits) {
+  crest::SampleParams sp;
+  sp.count = 3000;
+  sp.seed = 7;
+  sp.noise = 0.2;
+  sp.outlier_fraction = 0.02;
+  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+  std::vector<int> idx;
+  std::mt19937 rng(3);
+  for (int i = 0; i < s.size(); ++i)
+    if (rng() % 37 == 0) idx.push_back(i);
+  ASSERT_GT(idx.size(), 50u);
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  crest::CurvatureParams wide;
+  wide.jet.smoothing_neighbors = 250;
+  wide.jet.smoothing_order = 2;
+  wide.jet.smoothing_debias = 1.0;
+  wide.jet.smoothing_sigma_floor = 0.5;
+  for (crest::CurvatureParams p : {crest::CurvatureParams{}, wide}) {
+    in.indices = nullptr;
+    const crest::CurvatureField whole = crest::computeCurvature(in, p).field;
+    in.indices = &idx;
+    for (const int threads : {1, 2}) {
+      p.threads = threads;
+      const crest::CurvatureField sub = crest::computeCurvature(in, p).field;
+      int differ = 0;
+      for (const int i : idx)
+        differ += std::memcmp(&sub.k_max[i], &whole.k_max[i], 4) != 0 || std::memcmp(&sub.k_min[i], &whole.k_min[i], 4) != 0 ||
+                  std::memcmp(&sub.e_max[i], &whole.e_max[i], 4) != 0 || std::memcmp(&sub.e_min[i], &whole.e_min[i], 4) != 0 ||
+                  sub.normal.col(i) != whole.normal.col(i);
+      EXPECT_EQ(differ, 0) << "smoothing_order " << p.jet.smoothing_order << ", " << threads << " thread(s)";
+    }
+  }
+}
+
 TEST(CurvatureEstimation, MisSetInputsThrowNamingTheProblem) {
   crest::JetCurvatureEstimation<pcl::PointXYZ, pcl::Normal> est;
   pcl::PointCloud<crest::PointCurvature> out;
