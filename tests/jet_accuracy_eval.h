@@ -90,14 +90,19 @@ inline JetMetrics evaluateField(const crest::SurfaceSamples& s, const crest::Cur
 }
 
 /// `count` seeded samples of a named analytic surface (noise along the normal in units of the
-/// spacing, a fraction of outliers), as the accuracy tests draw them.
+/// spacing, a fraction of outliers of the given model, spikes in bursts of `burst`), as the
+/// accuracy tests draw them.
 inline crest::SurfaceSamples seededSamples(const std::string& surface, double noise, double outliers,
-                                           int count = 5000, std::uint64_t seed = 7) {
+                                           int count = 5000, std::uint64_t seed = 7,
+                                           crest::SampleParams::OutlierModel model = crest::SampleParams::OutlierModel::Box,
+                                           int burst = 1) {
   crest::SampleParams sp;
   sp.count = count;
   sp.seed = seed;
   sp.noise = noise;
   sp.outlier_fraction = outliers;
+  sp.outlier_model = model;
+  sp.spike_burst = burst;
   return crest::sampleSurface(*crest::makeSurface(surface), sp);
 }
 

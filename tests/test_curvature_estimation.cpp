@@ -10,6 +10,7 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/search/kdtree.h>
 
+#include "jet_accuracy_eval.h"
 #include "support/pcl_cloud.h"
 #include "support/test_clouds.h"
 #include "test_cli_util.h"
@@ -539,12 +540,7 @@ TEST(Curvature, GivenGraphNormalGuessesAndIndices) {
 // the graph, further than the post-pass ring): each subset point keeps the whole cloud's bits,
 // at 1 and 2 threads. Measured at 93de574: 0 of ~80 points differ in either setting.
 TEST(Curvature, IndicesOnANoisyCloudWithOutliersKeepTheWholeCloudsBits) {
-  crest::SampleParams sp;
-  sp.count = 3000;
-  sp.seed = 7;
-  sp.noise = 0.2;
-  sp.outlier_fraction = 0.02;
-  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+  const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.02, 3000, 7);
   std::vector<int> idx;
   std::mt19937 rng(3);
   for (int i = 0; i < s.size(); ++i)

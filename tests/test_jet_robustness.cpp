@@ -50,15 +50,9 @@ using Model = crest::SampleParams::OutlierModel;
 constexpr double kBoundaryMargin = 0.15;
 constexpr int kKernelK = 150;
 
+// The 5k clouds of the comparisons: seed 7, noise 0.2 x spacing.
 crest::SurfaceSamples cloud(const std::string& surface, Model model, double fraction, int burst) {
-  crest::SampleParams sp;
-  sp.count = 5000;
-  sp.seed = 7;
-  sp.noise = 0.2;
-  sp.outlier_fraction = fraction;
-  sp.outlier_model = model;
-  sp.spike_burst = burst;
-  return crest::sampleSurface(*crest::makeSurface(surface), sp);
+  return crest_test::seededSamples(surface, 0.2, fraction, 5000, 7, model, burst);
 }
 
 crest::CurvatureParams plainParams() {
@@ -265,17 +259,8 @@ void robustVsPlain(int si) {
 // table by <= 0.4 % on k (torus k_max 0.0514 -> 0.0516; ellipsoid, Monge, sphere within 1e-4)
 // and the 20k crest lines by <= 0.001.
 TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
-  crest::SampleParams sp;
-  sp.count = 5000;
-  sp.seed = 2;
-  sp.noise = 0.2;
-  sp.outlier_fraction = 0.05;
-  sp.outlier_model = Model::Spike;
-  sp.spike_burst = 8;
-  const auto surf = crest::makeSurface("monge");
-  const crest::SurfaceSamples s = crest::sampleSurface(*surf, sp);
-  sp.outlier_fraction = 0.0;
-  const crest::SurfaceSamples free_cloud = crest::sampleSurface(*surf, sp);
+  const crest::SurfaceSamples s = crest_test::seededSamples("monge", 0.2, 0.05, 5000, 2, Model::Spike, 8);
+  const crest::SurfaceSamples free_cloud = crest_test::seededSamples("monge", 0.2, 0.0, 5000, 2, Model::Spike, 8);
   auto run = [&](const crest::SurfaceSamples& c, double cut) {
     crest::CurvatureInput in;
     in.points = &c.points;
@@ -303,13 +288,7 @@ TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
 // (NormalParams::robust, crest/normals.h) re-fits that plane: k_min 0.0823. Measured at seed 7 the
 // same case reads 0.085 either way (no such point), so the seed is pinned.
 TEST(JetRobustness, RobustNormalStartSurvivesTenPercentSpikes) {
-  crest::SampleParams sp;
-  sp.count = 5000;
-  sp.seed = 1;
-  sp.noise = 0.2;
-  sp.outlier_fraction = 0.10;
-  sp.outlier_model = Model::Spike;
-  const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("ellipsoid"), sp);
+  const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.10, 5000, 1, Model::Spike);
   crest::CurvatureInput in;
   in.points = &s.points;
   crest::CurvatureParams plain_start;
@@ -339,14 +318,7 @@ TEST(JetRobustness, CrestLinesUnderSpikeAndMixedBursts) {
   }
   bool bar = true;
   for (const Model m : {Model::Spike, Model::Mixed}) {
-    crest::SampleParams sp;
-    sp.count = 20000;
-    sp.seed = 1;
-    sp.noise = 0.2;
-    sp.outlier_fraction = 0.05;
-    sp.outlier_model = m;
-    sp.spike_burst = 8;
-    const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeEllipsoid(1.5, 1.0, 0.6), sp);
+    const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.05, 20000, 1, m, 8);
     crest::CurvatureInput in;
     in.points = &s.points;
     const crest::CurvatureResult r = crest::computeCurvature(in, crest::CurvatureParams{});
