@@ -21,6 +21,26 @@ int NormalResult::countValid() const {
   return static_cast<int>(std::count(valid.begin(), valid.end(), std::uint8_t(1)));
 }
 
+namespace {
+
+// The PCA plane of m points from their moments (sum of the offsets d from a centre, sum of
+// d d^T): unit normal (sign unfixed) and surface variation lambda0 / (l0 + l1 + l2); false when
+// the points are all identical or collinear.
+bool planeOfMoments(const Eigen::Vector3d& sum, const Eigen::Matrix3d& sum_outer, int m, Eigen::Vector3d& normal,
+                    double& variation) {
+  const Eigen::Vector3d mean = sum / m;
+  const Eigen::Matrix3d cov = sum_outer / m - mean * mean.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+  const Eigen::Vector3d ev = es.eigenvalues();
+  const double tr = ev.sum();
+  if (!(tr > 0.0) || !(ev(1) > 1e-12 * tr)) return false;
+  normal = es.eigenvectors().col(0).normalized();
+  variation = std::max(0.0, ev(0)) / tr;
+  return true;
+}
+
+}  // namespace
+
 NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGraph& graph,
                                 int min_neighbors, int threads) {
   const int n = static_cast<int>(points.cols());
@@ -44,22 +64,19 @@ NormalResult estimatePcaNormals(const Eigen::Matrix3Xf& points, const NeighborGr
     if (graph.degree(i) < min_neighbors || !points.col(i).allFinite()) continue;
     // Centred in double around p itself: float covariances of far-from-origin scans lose digits.
     const Eigen::Vector3d p = points.col(i).cast<double>();
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d sum_outer = Eigen::Matrix3d::Zero();
     const int m = graph.degree(i) + 1;
     for (const int* j = graph.begin(i); j != graph.end(i); ++j) {
       const Eigen::Vector3d d = points.col(*j).cast<double>() - p;
-      mean += d;
-      cov.noalias() += d * d.transpose();
+      sum += d;
+      sum_outer.noalias() += d * d.transpose();
     }
-    mean /= m;
-    cov = cov / m - mean * mean.transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-    const Eigen::Vector3d ev = es.eigenvalues();
-    const double tr = ev.sum();
-    if (!(tr > 0.0) || !(ev(1) > 1e-12 * tr)) continue;  // all identical or collinear
-    r.normals.col(i) = es.eigenvectors().col(0).normalized().cast<float>();
-    r.surface_variation[i] = static_cast<float>(std::max(0.0, ev(0)) / tr);
+    Eigen::Vector3d normal;
+    double variation;
+    if (!planeOfMoments(sum, sum_outer, m, normal, variation)) continue;  // all identical or collinear
+    r.normals.col(i) = normal.cast<float>();
+    r.surface_variation[i] = static_cast<float>(variation);
     r.valid[i] = 1;
   }
   return r;
@@ -98,22 +115,14 @@ double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t ra
 // PCA of the points of the neighbourhood selected by `order[0, h)`: normal (sign unfixed),
 // surface variation; false if degenerate.
 bool pcaOf(const PlaneScratch& w, std::size_t h, Eigen::Vector3d& normal, double& variation) {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum_outer = Eigen::Matrix3d::Zero();
   for (std::size_t t = 0; t < h; ++t) {
     const Eigen::Vector3d& d = w.q[w.order[t].second];
-    mean += d;
-    cov.noalias() += d * d.transpose();
+    sum += d;
+    sum_outer.noalias() += d * d.transpose();
   }
-  mean /= double(h);
-  cov = cov / double(h) - mean * mean.transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
-  const Eigen::Vector3d ev = es.eigenvalues();
-  const double tr = ev.sum();
-  if (!(tr > 0.0) || !(ev(1) > 1e-12 * tr)) return false;
-  normal = es.eigenvectors().col(0).normalized();
-  variation = std::max(0.0, ev(0)) / tr;
-  return true;
+  return planeOfMoments(sum, sum_outer, static_cast<int>(h), normal, variation);
 }
 
 // Sorts the neighbourhood by |c . q - offset| (ties by position: deterministic) into w.order.
@@ -237,7 +246,7 @@ int refitOutlierPlanes(const Eigen::Matrix3Xf& points, const NeighborGraph& grap
       if (sigma < params.clean_sigma * extent && w.order[inliers].first < params.clean_gap * extent) continue;
       Eigen::Vector3d nf = c;
       double vf = variation;
-      if (inliers >= 3 && !pcaOf(w, inliers, nf, vf)) nf = c, vf = variation;
+      if (inliers >= 3) pcaOf(w, inliers, nf, vf);  // degenerate: nf, vf stay the trimmed fit's
       // A crease, not outliers: the points left out lie on a plane of their own at a large
       // angle to the kept one (the other face of a sharp edge). There the first-pass normal, the
       // bisector, is the better frame for the jets (the wedge is a height function in it), so
