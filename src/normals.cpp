@@ -88,8 +88,11 @@ namespace {
 // residuals and their order.
 struct PlaneScratch {
   std::vector<Eigen::Vector3d> q;
+  std::vector<int> id;   // the point of each q
+  std::vector<int> one;  // the one-ring's points, sorted
   std::vector<double> d, a;
   std::vector<std::pair<double, int>> order;
+  std::vector<std::pair<double, int>> ring;  // two-ring gather: (squared distance, point)
 };
 
 // The element of rank `rank` of v (v is reordered).
@@ -101,9 +104,11 @@ double rankOf(std::vector<double>& v, std::size_t rank) {
 
 // The rank-th smallest |d - offset| for the residuals d = c . q over the neighbourhood; `offset`
 // is the median of d. With rank = m / 2 the least-median-of-squares score of the plane with
-// normal c, with a higher rank the least-quantile one.
-double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t rank, double& offset) {
-  const std::size_t m = w.q.size();
+// normal c, with a higher rank the least-quantile one. Over the first m points of w.q (all of
+// them by default).
+double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t rank, double& offset,
+                       std::size_t m = std::size_t(-1)) {
+  m = std::min(m, w.q.size());
   w.d.resize(m);
   for (std::size_t j = 0; j < m; ++j) w.d[j] = c.dot(w.q[j]);
   w.a = w.d;
@@ -169,32 +174,69 @@ int refitOutlierPlanes(const Eigen::Matrix3Xf& points, const NeighborGraph& grap
       if (!first_valid[i]) continue;
       const Eigen::Vector3d p = points.col(i).cast<double>();
       w.q.clear();
+      w.id.clear();
       w.q.push_back(Eigen::Vector3d::Zero());
-      for (const int* j = graph.begin(i); j != graph.end(i); ++j) w.q.push_back(points.col(*j).cast<double>() - p);
-      const std::size_t m = w.q.size();
+      w.id.push_back(i);
+      for (const int* j = graph.begin(i); j != graph.end(i); ++j) {
+        w.q.push_back(points.col(*j).cast<double>() - p);
+        w.id.push_back(*j);
+      }
+      const std::size_t m1 = w.q.size();  // the one-ring: the point and its neighbours
       // The trigger: residuals to the first-pass plane (through the neighbourhood's mean).
       const Eigen::Vector3d n0 = first.col(i).cast<double>();
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       for (const auto& q : w.q) mean += q;
-      mean /= double(m);
+      mean /= double(m1);
       double spread = 0.0;
       for (const auto& q : w.q) spread += (q - mean).squaredNorm();
-      const double extent = std::sqrt(spread / double(m));  // rms distance from the mean
+      const double extent = std::sqrt(spread / double(m1));  // rms distance from the mean
       const double floor = 1e-4 * extent;
       double offset0;
-      const double mad0 = rankAbsResidual(n0, w, m / 2, offset0);
+      const double mad0 = rankAbsResidual(n0, w, m1 / 2, offset0);
       double worst = 0.0;
-      for (std::size_t j = 0; j < m; ++j) worst = std::max(worst, std::abs(w.d[j] - offset0));
+      for (std::size_t j = 0; j < m1; ++j) worst = std::max(worst, std::abs(w.d[j] - offset0));
       if (!(worst > params.trigger * std::max(kMadToSigma * mad0, params.trigger_floor * extent)) &&
           !(r.surface_variation[i] > variation_trigger))
         continue;
+      // The plane is fitted on a wider set than the one-ring: the nearest score_factor x m1 of the
+      // two-ring (the one-ring first, then the rows of its points by distance; ties by index, so
+      // deterministic). A burst of 8 mixed pixels, or two of them, can hold half of the 20
+      // nearest, and no score over those 20 tells the surface from the burst; over ~40 a burst is
+      // a minority again.
+      const std::size_t want = std::size_t(std::llround(params.score_factor * double(m1)));
+      if (want > m1) {
+        w.ring.clear();
+        for (const int* j = graph.begin(i); j != graph.end(i); ++j)
+          for (const int* k = graph.begin(*j); k != graph.end(*j); ++k) w.ring.push_back({0.0, *k});
+        std::sort(w.ring.begin(), w.ring.end(), [](const auto& x, const auto& y) { return x.second < y.second; });
+        w.ring.erase(std::unique(w.ring.begin(), w.ring.end(),
+                                 [](const auto& x, const auto& y) { return x.second == y.second; }),
+                     w.ring.end());
+        w.one.assign(w.id.begin(), w.id.end());  // the one-ring, sorted, for the membership test
+        std::sort(w.one.begin(), w.one.end());
+        std::size_t kept = 0;
+        for (const auto& e : w.ring) {
+          if (std::binary_search(w.one.begin(), w.one.end(), e.second)) continue;
+          const Eigen::Vector3d d = points.col(e.second).cast<double>() - p;
+          if (!d.allFinite()) continue;
+          w.ring[kept++] = {d.squaredNorm(), e.second};
+        }
+        w.ring.resize(kept);
+        const std::size_t extra = std::min(kept, want - m1);
+        std::partial_sort(w.ring.begin(), w.ring.begin() + extra, w.ring.end());
+        for (std::size_t t = 0; t < extra; ++t) {
+          w.q.push_back(points.col(w.ring[t].second).cast<double>() - p);
+          w.id.push_back(w.ring[t].second);
+        }
+      }
+      const std::size_t m = w.q.size();
       // Least-quantile plane over the candidate normals (own first, then the rows' order, then
       // the triangles: the first of equal scores wins). The score is the h-th smallest absolute
       // residual, h = keep x m: with the median (least median of squares) a plane through a strip
       // of surface samples and a burst could win on a neighbourhood of ~20.
       const std::size_t h = std::max<std::size_t>(3, std::size_t(std::ceil(params.keep * double(m))));
       Eigen::Vector3d c = n0;
-      double offset = offset0, best = rankAbsResidual(n0, w, h - 1, offset0);
+      double offset = offset0, best = rankAbsResidual(n0, w, h - 1, offset);
       auto consider = [&](const Eigen::Vector3d& cj) {
         double oj;
         const double sj = rankAbsResidual(cj, w, h - 1, oj);
@@ -205,9 +247,9 @@ int refitOutlierPlanes(const Eigen::Matrix3Xf& points, const NeighborGraph& grap
       // And the planes through the point and two of its neighbours (RANSAC's minimal samples, all
       // of them: deterministic): where outliers crowd one side, every neighbour's PCA plane may
       // lean the same way, but some triangle of surface samples does not.
-      const double tiny = 1e-6 * spread / double(m);
-      for (std::size_t a = 1; a < m; ++a)
-        for (std::size_t b = a + 1; b < m; ++b) {
+      const double tiny = 1e-6 * spread / double(m1);
+      for (std::size_t a = 1; a < m1; ++a)
+        for (std::size_t b = a + 1; b < m1; ++b) {
           const Eigen::Vector3d t = w.q[a].cross(w.q[b]);
           const double t2 = t.squaredNorm();
           if (t2 > tiny * tiny) consider(t / std::sqrt(t2));
@@ -227,10 +269,10 @@ int refitOutlierPlanes(const Eigen::Matrix3Xf& points, const NeighborGraph& grap
       if (!ok) continue;  // degenerate half: keep the first-pass normal
       // Final inliers within inlier_cut trimmed sigmas of the plane; their PCA is the normal.
       double off;
-      // Sigma: the fit's own, but never below the cloud's noise seen at this neighbourhood's size
-      // (the median variation x this trace): a plane chosen for the 60 % of points nearest to
+      // Sigma: the fit's own, but never below the cloud's noise seen at the one-ring's size
+      // (the median variation x its trace): a plane chosen for the 60 % of points nearest to
       // it reads a smaller scale than the noise has, and would cut the noise's tail off.
-      const double cloud_sigma = params.cloud_sigma_factor * std::sqrt(sv_median * spread / double(m));
+      const double cloud_sigma = params.cloud_sigma_factor * std::sqrt(sv_median * spread / double(m1));
       const double sigma = std::max({kMadToSigma * rankAbsResidual(c, w, m / 2, off), floor, cloud_sigma});
       orderByResidual(c, off, w);
       std::size_t inliers = 0;
@@ -268,8 +310,7 @@ int refitOutlierPlanes(const Eigen::Matrix3Xf& points, const NeighborGraph& grap
         std::vector<double>& cosines = w.a;
         cosines.clear();
         for (std::size_t t = inliers; t < m; ++t) {
-          const int pt = w.order[t].second;
-          const int j = pt == 0 ? i : graph.begin(i)[pt - 1];
+          const int j = w.id[w.order[t].second];
           if (first_valid[j]) cosines.push_back(std::abs(first.col(j).cast<double>().dot(nf)));
         }
         if (!cosines.empty() && rankOf(cosines, cosines.size() / 2) < params.crease_normal_cos) continue;

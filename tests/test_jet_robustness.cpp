@@ -285,8 +285,9 @@ TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
 // come back from: ellipsoid, seed 1, 10 % isolated spikes, plain PCA starts put one point's guess
 // 85 degrees off (spikes in its 20 nearest), its jet read k = -4.2 / -4.2 (exact 0.81 / 0.47), and
 // that one point took k_min from 0.085 (outlier-free) to 0.189. The robust normal pass
-// (NormalParams::robust, crest/normals.h) re-fits that plane: k_min 0.0823. Measured at seed 7 the
-// same case reads 0.085 either way (no such point), so the seed is pinned.
+// (NormalParams::robust, crest/normals.h) re-fits that plane: k_min 0.0828 (0.0823 with the
+// one-ring fit of 7d6476a). Measured at seed 7 the same case reads 0.085 either way (no such
+// point), so the seed is pinned.
 TEST(JetRobustness, RobustNormalStartSurvivesTenPercentSpikes) {
   const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.10, 5000, 1, Model::Spike);
   crest::CurvatureInput in;
@@ -299,24 +300,28 @@ TEST(JetRobustness, RobustNormalStartSurvivesTenPercentSpikes) {
   std::printf("ellipsoid seed 1, 10%% isolated spikes: k_max / k_min robust normal start %.4f / %.4f, plain PCA start "
               "%.4f / %.4f\n", def.k_max, def.k_min, old.k_max, old.k_min);
   EXPECT_LE(def.invalid, 1);    // 1 measured (a fit failed, NaN and flagged): 0 with plain starts
-  EXPECT_LE(def.k_min, 0.09);   // 0.0823 measured (outlier-free cloud 0.0845)
-  EXPECT_LE(def.k_max, 0.07);   // 0.0632 measured
+  EXPECT_LE(def.k_min, 0.09);   // 0.0828 measured (outlier-free cloud 0.0845)
+  EXPECT_LE(def.k_max, 0.07);   // 0.0633 measured
   EXPECT_GT(old.k_min, 0.15);   // 0.1886 measured: the failure the robust start removes
 }
 
 // The 20k ellipsoid's rim (its one salient crest line, as in test_crest_lines_accuracy) under
 // noise 0.2 x spacing and 5 % outliers in bursts of 8, default pipeline and crest lines. Measured
-// P / R, seed 1 (seeds 2, 3): Spike 0.963 / 0.947 (0.993 / 0.990, 0.993 / 0.891), Mixed 0.898 /
-// 0.895 (0.990 / 0.953, 0.962 / 0.986); with plain PCA starts Spike 0.967 / 0.915 (0.990 / 0.982,
-// 0.963 / 0.956), Mixed 0.906 / 0.930 (0.992 / 0.962, 0.950 / 0.982): the robust normal pass
-// moves the lines within the seed-to-seed spread, no systematic gain.
+// P / R, seed 1 (seeds 2, 3): Spike 0.969 / 0.942 (0.988 / 0.991, 0.951 / 0.913), Mixed 0.908 /
+// 0.930 (0.967 / 0.931, 0.987 / 0.990). Normals off by > 30 degrees, seed 1 (2, 3): Spike 26
+// (6, 19), Mixed 21 (16, 23) of 19,000. With the one-ring plane fit of 7d6476a
+// (RobustPlaneParams::score_factor 1): Spike 0.963 / 0.947 (0.993 / 0.990, 0.993 / 0.891), Mixed
+// 0.898 / 0.895 (0.990 / 0.953, 0.962 / 0.986), > 30 degrees 71 (50, 40), 58 (51, 53); with plain
+// PCA starts Spike 0.967 / 0.915 (0.990 / 0.982, 0.963 / 0.956), Mixed 0.906 / 0.930 (0.992 /
+// 0.962, 0.950 / 0.982); with the exact normals as the guesses Spike 0.958 / 0.935 (0.993 / 0.991,
+// 0.983 / 0.859), Mixed 0.905 / 0.926 (0.979 / 0.938, 0.989 / 0.969). So the lines sit at the
+// level exact normals give; what is left of the spread is in the jets' e near the bursts.
 TEST(JetRobustness, CrestLinesUnderSpikeAndMixedBursts) {
   std::vector<Eigen::Vector3f> rim;
   for (int i = 0; i < 8000; ++i) {
     const double t = 2 * M_PI * i / 8000;
     rim.push_back(Eigen::Vector3f(float(1.5 * std::cos(t)), float(std::sin(t)), 0.0f));
   }
-  bool bar = true;
   for (const Model m : {Model::Spike, Model::Mixed}) {
     const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.05, 20000, 1, m, 8);
     crest::CurvatureInput in;
@@ -332,14 +337,10 @@ TEST(JetRobustness, CrestLinesUnderSpikeAndMixedBursts) {
     const crest_test::PR pr = crest_test::precisionRecall(crest_test::densify(cl, tol / 4), rim, tol);
     std::printf("ellipsoid 20k noise 0.2 + 5%% %s bursts of 8: lines %d -> %d, P %.3f R %.3f\n", crest::toString(m),
                 cl.report.lines_before, cl.report.lines_after, pr.precision, pr.recall);
-    const double limit = m == Model::Spike ? 0.9 : 0.85;  // Mixed 0.898 / 0.895 measured
-    EXPECT_GE(pr.precision, limit) << crest::toString(m);
-    EXPECT_GE(pr.recall, limit) << crest::toString(m);
-    bar = bar && pr.precision >= 0.9 && pr.recall >= 0.9;
+    // The noisy ellipsoid's bar of test_crest_lines_accuracy, met on both models.
+    EXPECT_GE(pr.precision, 0.9) << crest::toString(m);
+    EXPECT_GE(pr.recall, 0.9) << crest::toString(m);
   }
-  if (!bar)
-    std::printf("NOTE ellipsoid 20k crest lines under 5 %% outlier bursts: the noisy ellipsoid's 0.9 P / R "
-                "(test_crest_lines_accuracy) NOT met on Mixed bursts at seed 1 (asserted >= 0.85)\n");
 }
 
 TEST(JetRobustness, RobustBeatsPlainLeastSquaresOnSpikesEllipsoid) { robustVsPlain(0); }

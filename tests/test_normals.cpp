@@ -333,18 +333,24 @@ TEST(RobustNormals, NoisyPlaneWithSpikes) {
   std::printf("noisy plane + 5%% spikes: %d re-fitted; of %d normals > 5 deg off: plain PCA %d, robust %d; rms angle "
               "%.2f -> %.2f deg\n", refits, evaluated, off_plain, off_rob, rms_plain, rms_rob);
   EXPECT_GE(off_plain, 365);         // 406 measured
-  EXPECT_LE(off_rob, 263);           // 239 measured
-  EXPECT_LE(rms_rob, 4.1);           // 3.77 measured
-  EXPECT_LT(rms_rob, 0.8 * rms_plain);  // 5.09 measured
+  EXPECT_LE(off_rob, 165);           // 150 measured (239 with the one-ring fit of 7d6476a)
+  EXPECT_LE(rms_rob, 3.5);           // 3.16 measured (3.77)
+  EXPECT_LT(rms_rob, 0.7 * rms_plain);  // 5.09 measured
 }
 
 TEST(RobustNormals, CreaseKeepsItsPcaNormals) {
   // A 90-degree roof: the other face is no outlier. Near the ridge the PCA normal (between the
-  // faces) is the better frame for the jets, and a face normal there cost the 20k sharp box's
-  // crest recall 0.913 -> 0.869 (test_crest_lines_accuracy) before the crease guards. Noise-free,
-  // the pass does not run at all (RobustPlaneParams::min_cloud_variation); with noise of 0.2 x
-  // spacing the crease guards keep the ridge's normals.
-  for (double noise : {0.0, 0.2}) {
+  // faces) is the better frame for the jets: in a face's frame the other face stands vertical and
+  // is no height function, and a face normal there cost the 20k sharp box's crest recall 0.913 ->
+  // 0.869 (test_crest_lines_accuracy) before the crease guards. So where two planes at a large
+  // angle each hold their share of the neighbourhood, the PCA normal stays. Noise-free, the pass
+  // does not run at all (RobustPlaneParams::min_cloud_variation). With noise, the plane is fitted
+  // on the nearest 2 x 21 of the two-ring (RobustPlaneParams::score_factor): there the other
+  // face is a planar sheet of >= crease_min_points points at 90 degrees and the crease guard
+  // holds; over the one-ring alone the few points of the other face often did not pass it
+  // (measured at 7d6476a, noise 0.2: 78 re-fits, 38 of the 91 ridge normals tilted, 27 to the
+  // point's own face, 2 to the other; noise 0.3: 83 re-fits, 48 of 93).
+  for (double noise : {0.0, 0.2, 0.3}) {
     const PlaneCase c = planeCase(1, noise);
     const NeighborGraph g = buildNeighborGraph(c.p, NeighborhoodParams::knn(20));
     const NormalResult plain = estimatePcaNormals(c.p, g);
@@ -362,12 +368,12 @@ TEST(RobustNormals, CreaseKeepsItsPcaNormals) {
                 "normal\n", noise, refits, int(c.p.cols()), kept, near);
     if (noise == 0.0) {
       EXPECT_EQ(refits, 0);
+    } else if (noise == 0.2) {
+      EXPECT_LE(refits, 10);  // 5 measured (seeds 6, 7 of the roof: 3, 1)
+      EXPECT_GE(kept, 85);    // 88 of 91 measured (seeds 6, 7: 102 of 103, 120 of 120)
     } else {
-      // Measured 78 re-fits, 53 of 91 kept: with noise the guards keep only part of the ridge
-      // (open: a noisy crease is told from a burst by the plane of the points left out, which
-      // needs >= 5 of them).
-      EXPECT_LE(refits, 86);
-      EXPECT_GE(kept, 48);
+      EXPECT_LE(refits, 25);  // 19 measured
+      EXPECT_GE(kept, 78);    // 82 of 93 measured
     }
   }
 }
@@ -412,14 +418,15 @@ TEST(RobustNormals, SpikesAndBurstsOnEllipsoidAndMonge) {
     int plain10_min, rob10_max, rob30_max, rob60_max;
   };
   const Case cases[] = {
-      // measured plain PCA > 10 deg, robust > 10 / 30 / 60: 190, 58 / 0 / 0 (plain > 30 / 60: 2 / 2)
-      {"ellipsoid", Model::Spike, 0.05, 1, 171, 64, 1, 1},
-      {"ellipsoid", Model::Spike, 0.10, 1, 410, 288, 8, 3},  // 456, 262 / 7 / 2 (plain 14 / 6)
-      {"ellipsoid", Model::Spike, 0.05, 8, 270, 84, 11, 1},  // 300, 76 / 10 / 0 (plain 51 / 0)
-      {"ellipsoid", Model::Mixed, 0.10, 8, 555, 290, 26, 2}, // 617, 263 / 23 / 1 (plain 74 / 1)
-      {"monge", Model::Spike, 0.05, 1, 104, 28, 1, 1},       // 116, 25 / 0 / 0 (plain 0 / 0)
-      {"monge", Model::Spike, 0.05, 8, 245, 126, 25, 1},     // 273, 114 / 22 / 0 (plain 32 / 0)
-      {"monge", Model::Mixed, 0.10, 8, 325, 118, 18, 3},     // 361, 107 / 16 / 2 (plain 62 / 3)
+      // measured plain PCA > 10 deg, robust > 10 / 30 / 60: 190, 54 / 0 / 0 (plain > 30 / 60: 2 / 2);
+      // in brackets robust with the one-ring fit of 7d6476a (RobustPlaneParams::score_factor 1)
+      {"ellipsoid", Model::Spike, 0.05, 1, 171, 60, 1, 1},
+      {"ellipsoid", Model::Spike, 0.10, 1, 410, 220, 8, 3},  // 456, 200 / 7 / 2 (plain 14 / 6; [262 / 7 / 2])
+      {"ellipsoid", Model::Spike, 0.05, 8, 270, 81, 8, 1},   // 300, 73 / 7 / 0 (plain 51 / 0; [76 / 10 / 0])
+      {"ellipsoid", Model::Mixed, 0.10, 8, 555, 297, 22, 2}, // 617, 270 / 20 / 1 (plain 74 / 1; [263 / 23 / 1])
+      {"monge", Model::Spike, 0.05, 1, 104, 14, 1, 1},       // 116, 12 / 0 / 0 (plain 0 / 0; [25 / 0 / 0])
+      {"monge", Model::Spike, 0.05, 8, 245, 99, 9, 1},       // 273, 90 / 8 / 0 (plain 32 / 0; [114 / 22 / 0])
+      {"monge", Model::Mixed, 0.10, 8, 325, 105, 10, 2},     // 361, 95 / 9 / 1 (plain 62 / 3; [107 / 16 / 2])
   };
   for (const Case& c : cases) {
     SampleParams sp;

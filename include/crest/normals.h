@@ -20,11 +20,13 @@ namespace crest {
 /// 300 normals off by > 10 degrees, 51 by > 30), and a jet started 85 degrees off does not come
 /// back (tests/test_jet_robustness.cpp). A plane is suspicious when a point lies > `trigger`
 /// robust sigmas off it, or its surface variation is high (a burst tilts the plane until no single
-/// residual stands out). A suspicious plane is re-fitted as a least-quantile plane: candidates are
-/// the point's own PCA normal, its neighbours' and those of every triangle of the point and two
-/// neighbours (RANSAC's minimal samples, all of them: deterministic), each scored by the
-/// `keep`-quantile of its absolute residuals; `concentration_steps` least-trimmed-squares steps
-/// refine the best; the new normal is the PCA of the points within `inlier_cut` sigmas. It is
+/// residual stands out). A suspicious plane is re-fitted as a least-quantile plane on a wider set
+/// than the one-ring (`score_factor`: a burst of mixed pixels can hold half of the 20 nearest):
+/// candidates are the point's own PCA normal, its neighbours' and those of every triangle of the
+/// point and two neighbours (RANSAC's minimal samples, all of them: deterministic), each scored by
+/// the `keep`-quantile of its absolute residuals over the set; `concentration_steps`
+/// least-trimmed-squares steps refine the best; the new normal is the PCA of the set's points
+/// within `inlier_cut` sigmas. It is
 /// kept only if it drops a clear outlier, and not where the dropped points form a crease (the
 /// PCA normal between two faces is the better frame for the jets at a sharp edge). Clean smooth
 /// clouds never trigger: their PCA normals, and the pipeline's output, stay bit for bit.
@@ -47,7 +49,14 @@ struct RobustPlaneParams {
   /// rounded box's corners), while noise of 0.2 x spacing gives a median of ~0.012 (p99 0.03).
   double variation_trigger = 0.02;
   double variation_trigger_ratio = 3.5;
-  double keep = 0.6;              ///< fraction of the neighbourhood the candidate planes are scored on
+  double keep = 0.6;              ///< fraction of the scoring set the candidate planes are scored on
+  /// The set the plane is fitted on: the nearest score_factor x (degree + 1) points of the
+  /// two-ring (the one-ring first); 1 keeps it to the one-ring (as at 7d6476a). Over the one-ring,
+  /// 5 % mixed-pixel bursts of 8 cost the 20k ellipsoid's rim P / R 0.898 / 0.895, and on a noisy
+  /// 90-degree roof the few points of the other face rarely formed the plane the crease guard
+  /// looks for (38 of 91 ridge normals tilted); with 2: 0.908 / 0.930 and 3 of 91. 3 reads no better
+  /// (5k normal error histograms, tests/test_normals.cpp) at ~15 % more time.
+  double score_factor = 2.0;
   double inlier_cut = 2.5;       ///< final inliers: |residual| <= inlier_cut x the trimmed sigma
   /// A re-fit is kept only if some point lies more than outlier_sigmas x sigma off the re-fitted
   /// plane, sigma at least cloud_sigma_factor x sqrt(median variation x this trace) (the cloud's
