@@ -35,6 +35,8 @@ void ExtremalityParams::validate() const {
   req(max_samples >= min_samples, "max_samples", ">= min_samples");
   req(normal_limit >= 0.0 && normal_limit < 3.15, "normal_limit", "in [0, pi]");
   req(feature_fraction >= 0.0 && feature_fraction <= 1.0, "feature_fraction", "in [0, 1]");
+  req(fine_radius_factor >= 0.0 && fine_radius_factor < radius_factor, "fine_radius_factor", "in [0, radius_factor)");
+  req(fine_sigmas >= 0.0 && std::isfinite(fine_sigmas), "fine_sigmas", ">= 0");
 }
 
 const char* toString(ExtremalityMode m) {
@@ -175,7 +177,9 @@ inline double dotInEigenOrder(const double* r, const double* c) {
 // if the system is singular.
 class GradientFit {
  public:
-  double fit(const Ring& ring, int a, const ExtremalityParams& prm) {
+  // sigma (optional): the ring's median sigma_k (NaN if the fit did not use sigma weights).
+  double fit(const Ring& ring, int a, const ExtremalityParams& prm, double* sigma = nullptr) {
+    sigma_ = sigma;
     return prm.degree == 1 ? fitDegree<3>(ring, a, prm) : fitDegree<6>(ring, a, prm);
   }
 
@@ -201,7 +205,9 @@ class GradientFit {
       }
     sig_.resize(ns);
     const bool use_sigma = prm.sigma_weights && ns * 2 >= n;
-    const double floor = use_sigma ? prm.sigma_floor * median(sig_, sig_hint_[a], band_) : 0.0;
+    const double sig_median = use_sigma ? median(sig_, sig_hint_[a], band_) : std::numeric_limits<double>::quiet_NaN();
+    if (sigma_) *sigma_ = sig_median;
+    const double floor = use_sigma ? prm.sigma_floor * sig_median : 0.0;
     for (int j = 0; j < n; ++j) {
       double w = ring.w[j];
       if (use_sigma) {
@@ -262,6 +268,7 @@ class GradientFit {
   }
 
   std::vector<double> base_, w_, res_, abs_, sig_, band_;
+  double* sigma_ = nullptr;
   double sig_hint_[2] = {0.0, 0.0}, mad_hint_[2] = {0.0, 0.0};
 };
 
@@ -305,7 +312,8 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
     std::vector<Found> found;
     std::vector<Key> keys, sorted;
     std::vector<int> count;
-    Ring ring;
+    Ring ring, fine;
+    std::vector<double> cut_d2;  // squared distances of the samples normal_limit dropped
     GradientFit fitter;
 #pragma omp for schedule(dynamic, 256)
     for (int i = 0; i < n; ++i) {
@@ -340,6 +348,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
       found.clear();
       int walked = 0;  // points walked through
       int cut = 0;  // samples inside the radius and the bending ellipse dropped by normal_limit
+      cut_d2.clear();
       found.push_back({0.0, 0.0, 0.0, {field.k_max[i], field.k_min[i]}, {field.sigma_k_max[i], field.sigma_k_min[i]}});
       stamp[i] = gen;
       frontier.assign(1, i);
@@ -361,7 +370,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
             const bool valid = q.valid;
             const float nd = valid ? Eigen::Map<const Eigen::Vector3f>(q.n).dot(np) : 0.0f;
             if (normal_cos > 0.0f && valid && !(nd >= normal_cos)) {
-              if (inside) ++cut;
+              if (inside) ++cut, cut_d2.push_back(d2);
               continue;
             }
             next.push_back(j);
@@ -378,9 +387,22 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         // pass cost 0.9x the whole run). A surface point walks ~ its ring, far below this.
         if (walked >= 4 * params.max_samples) break;
       }
+      // The fine ring (fine_radius_factor): the samples within Rf of p, a prefix of the ring.
+      const double Rf = params.fine_radius_factor > 0.0 ? R * params.fine_radius_factor / params.radius_factor : 0.0;
+      const double Rf2 = Rf * Rf;
+      bool fine_only = false;  // the ring is cut by a feature, its fine part is not: the fine slope alone
       if (params.feature_fraction > 0.0 && cut > params.feature_fraction * static_cast<double>(found.size())) {
-        keep(ExtremalitySource::NearFeature);
-        continue;
+        int cut_f = 0, found_f = 0;
+        if (Rf > 0.0) {
+          for (const double d2 : cut_d2) cut_f += d2 <= Rf2;
+          for (const Found& f : found) found_f += f.d2 <= Rf2;
+        }
+        if (!(Rf > 0.0) || cut_f > params.feature_fraction * static_cast<double>(found_f) ||
+            std::min(found_f, params.max_samples) < params.min_samples) {
+          keep(ExtremalitySource::NearFeature);
+          continue;
+        }
+        fine_only = true;
       }
       const int m = std::min(static_cast<int>(found.size()), params.max_samples);
       if (m < params.min_samples) {
@@ -410,9 +432,45 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         ring.s[0][j] = f.s[0];
         ring.s[1][j] = f.s[1];
       }
-      const double gmax = fitter.fit(ring, 0, params), gmin = fitter.fit(ring, 1, params);
+      double gmax = 0.0, gmin = 0.0;  // slopes in units of 1 / R
+      if (!fine_only) {
+        gmax = fitter.fit(ring, 0, params);
+        gmin = fitter.fit(ring, 1, params);
+      }
+      if (Rf > 0.0) {
+        // The fine slope, mixed in by its significance against the k noise of the fine ring:
+        // w = g_f^2 / (g_f^2 + (fine_sigmas x median sigma_k)^2), in units of the fine radius.
+        const double f = Rf / R;
+        int mf = 0;
+        while (mf < m && found[keys[mf].idx].d2 <= Rf2) ++mf;
+        double fmax = std::numeric_limits<double>::quiet_NaN(), fmin = fmax, smax = fmax, smin = fmax;
+        if (mf >= params.min_samples) {
+          fine.resize(mf);
+          for (int j = 0; j < mf; ++j) {
+            const Found& q = found[keys[j].idx];
+            fine.u[j] = q.u / f;
+            fine.v[j] = q.v / f;
+            fine.w[j] = keys[j].idx == 0 ? 1.0 : (ks > 0.0 ? std::exp(-0.5 * q.d2 / (ks * ks * Rf2)) : 1.0);
+            fine.k[0][j] = q.k[0];
+            fine.k[1][j] = q.k[1];
+            fine.s[0][j] = q.s[0];
+            fine.s[1][j] = q.s[1];
+          }
+          fmax = fitter.fit(fine, 0, params, &smax) / f;
+          fmin = fitter.fit(fine, 1, params, &smin) / f;
+        }
+        auto mix = [&](double g, double gf, double sigma) {
+          if (fine_only) return gf;
+          if (!std::isfinite(gf) || !std::isfinite(sigma)) return g;  // no sigma_k: the ring's slope
+          const double c = params.fine_sigmas * sigma / f;
+          const double w = gf * gf / (gf * gf + c * c);
+          return std::isfinite(w) ? (1.0 - w) * g + w * gf : g;
+        };
+        gmax = mix(gmax, fmax, smax);
+        gmin = mix(gmin, fmin, smin);
+      }
       if (!std::isfinite(gmax) || !std::isfinite(gmin)) {
-        keep(ExtremalitySource::FitFailed);
+        keep(fine_only ? ExtremalitySource::NearFeature : ExtremalitySource::FitFailed);
         continue;
       }
       // The mix with the input e (input_weight): both are noisy estimates of the same

@@ -172,6 +172,12 @@ TEST(Extremality, BadParametersThrow) {
   p = {};
   p.max_samples = 5;
   EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.fine_radius_factor = p.radius_factor;  // the fine ring must be inside the ring
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.fine_sigmas = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
   const Eigen::Matrix3Xf fewer = x.s.points.leftCols(100);
   EXPECT_THROW(crest::estimateExtremalities(fewer, x.field, x.graph), std::invalid_argument);
   EXPECT_EQ(crest::extremalityModeFromString("auto"), crest::ExtremalityMode::Auto);
@@ -236,6 +242,60 @@ TEST(ExtremalityPipeline, NoisyEllipsoidAutoBeatsJetExtremalities) {
               r1.countFrom(crest::ExtremalitySource::Gradient), r1.countFrom(crest::ExtremalitySource::NearUmbilic),
               r1.countFrom(crest::ExtremalitySource::TooFewSamples), r1.countFrom(crest::ExtremalitySource::FitFailed),
               r1.countFrom(crest::ExtremalitySource::Invalid));
+}
+
+// The fine ring (ExtremalityParams::fine_radius_factor) on the issue-3 noisy clouds (5k, 0.2 x
+// spacing + 2 % box outliers, seed 7, the jets' field with the default and with the opt-in
+// quadratic smoothing): a ring of 24 with a fine ring of 8 mixed in by significance against the
+// ring of 16 alone. Measured (|e_max| / |e_min| relative L2; sphere: rms |e|), default jets:
+// Monge 0.587 / 0.397 -> 0.535 / 0.310, ellipsoid 0.292 / 0.382 -> 0.246 / 0.322, sphere 0.072 /
+// 0.066 -> 0.053 / 0.047; opt-in smoothing, Monge 0.552 / 0.383 -> 0.470 / 0.298. Asserted at
+// measured + ~10 % and strictly better than the ring alone. Monge |e_max| is still above the
+// issue-3 bar 0.4.
+TEST(ExtremalityPipeline, FineRingCutsTheBiasOnNoisyClouds) {
+  crest::ExtremalityParams ring;  // the ring alone
+  ring.radius_factor = 16;
+  ring.fine_radius_factor = 0;
+  crest::ExtremalityParams two = ring;
+  two.radius_factor = 24;
+  two.fine_radius_factor = 8;
+  two.fine_sigmas = 4;
+  const struct {
+    const char* name;
+    bool smoothing;
+    double e_max, e_min;  // limits of the two rings
+  } cases[] = {{"monge", false, 0.59, 0.34}, {"ellipsoid", false, 0.27, 0.355}, {"sphere", false, 0.058, 0.052},
+               {"monge", true, 0.52, 0.33}};
+  crest_test::printMetricsHeader();
+  for (const auto& c : cases) {
+    const crest::SurfaceSamples s = crest_test::seededSamples(c.name, 0.2, 0.02);
+    crest::CurvatureInput in;
+    in.points = &s.points;
+    crest::CurvatureParams cp;
+    cp.extremality_mode = crest::ExtremalityMode::Off;
+    if (c.smoothing) {
+      cp.jet.smoothing_neighbors = 250;
+      cp.jet.smoothing_order = 2;
+      cp.jet.smoothing_debias = 1.0;
+      cp.jet.smoothing_sigma_floor = 0.5;
+    }
+    const crest::CurvatureResult r = crest::computeCurvature(in, cp);
+    const bool closed = crest::makeSurface(c.name)->closed();
+    crest::CurvatureField a = r.field, b = r.field;
+    crest::applyExtremalities(a, crest::estimateExtremalities(s.points, r.field, r.graph, ring));
+    const crest::ExtremalityResult rb = crest::estimateExtremalities(s.points, r.field, r.graph, two);
+    crest::applyExtremalities(b, rb);
+    const auto ma = crest_test::evaluateField(s, a, closed, 0.15), mb = crest_test::evaluateField(s, b, closed, 0.15);
+    const std::string label = std::string(c.name) + (c.smoothing ? " noisy, quadratic smoothing" : " noisy");
+    crest_test::printMetrics(label + ", ring 16", ma);
+    crest_test::printMetrics(label + ", rings 24 + 8", mb);
+    EXPECT_LE(mb.e_max, c.e_max) << label;
+    EXPECT_LE(mb.e_min, c.e_min) << label;
+    EXPECT_LT(mb.e_max, ma.e_max) << label;
+    EXPECT_LT(mb.e_min, ma.e_min) << label;
+    EXPECT_TRUE(std::isfinite(mb.e_abs_max)) << label;
+    EXPECT_GE(rb.countFrom(crest::ExtremalitySource::Gradient), s.size() * 9 / 10) << label;
+  }
 }
 
 // Clean clouds: Auto leaves the jets' e alone, bit for bit (clean bars are met by the jets).

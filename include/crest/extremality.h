@@ -181,6 +181,43 @@ struct ExtremalityParams {
   /// move. normal_limit 0.8 or 1.0 with 0.2 keep the ellipsoid at 0.28 / 0.35 but part_scan
   /// at 29-31 lines.
   double feature_fraction = 0.2;
+  /// Fine ring (0 = off, the default): the slopes are also fitted on the ring's samples within
+  /// fine_radius_factor x the local spacing and mixed in by their significance,
+  ///   e = (1 - w) g + w g_f,   w = g_f^2 / (g_f^2 + (fine_sigmas x sigma_f / R_f)^2),
+  /// g / g_f the ring's / the fine ring's slope, sigma_f the median sigma_k of the fine ring
+  /// (the fits' own noise; without sigma_k, or with sigma_weights off, the ring's slope alone),
+  /// R_f its radius. Where the ring is cut by a feature (feature_fraction) but its fine part is
+  /// not, the fine slope alone. Why: on noisy clouds the |e| error splits into the plane's bias
+  /// where k bends over the ring (the Monge bumps' flanks, where |e| is large; k_max also kinks
+  /// where it crosses k_min) and the jets' k noise differentiated (the flat parts, the sphere),
+  /// and the two want opposite rings: with the exact k the ring of 16 reads 0.513 / 0.307 on the
+  /// 5k Monge patch, 8 reads 0.295 / 0.143; with the jets' k a ring of 8 doubles the sphere's
+  /// rms |e|. A large ring with a fine one taken where its slope stands out of the noise gets
+  /// both. Measured (5k, 0.2 x spacing + 2 % box outliers, seed 7, |e_max| / |e_min| relative
+  /// L2; sphere, torus: rms |e|; ring 16 alone -> ring 24 + fine 8, sigmas 4), default jets:
+  /// Monge 0.587 / 0.397 -> 0.535 / 0.310, ellipsoid 0.292 / 0.382 -> 0.246 / 0.322, sphere
+  /// 0.072 / 0.066 -> 0.053 / 0.047, torus 0.542 / 0.127 -> 0.552 / 0.126; 20k (seed 1)
+  /// Monge 0.533 / 0.221 -> 0.428 / 0.215, ellipsoid 0.217 / 0.437 -> 0.217 / 0.342, crest lines
+  /// (tests/test_crest_lines_accuracy) noisy Monge P / R 0.920 / 0.817 -> 0.966 / 0.852,
+  /// ellipsoid 0.956 / 0.966 -> 0.981 / 0.984; data/part_scan.ply 27 lines (23 / 4, length 19.9)
+  /// -> 23 (19 / 4, 19.5). With the opt-in quadratic smoothing of the jets (JetParams::
+  /// smoothing_order 2 over 250, smoothing_debias 1, smoothing_sigma_floor 0.5): Monge 0.552 /
+  /// 0.383 -> 0.470 / 0.298, ellipsoid 0.297 / 0.372 -> 0.240 / 0.296, sphere 0.061 / 0.057 ->
+  /// 0.040 / 0.037, torus 0.368 / 0.111 -> 0.357 / 0.103 (sigmas 3: Monge 0.445 / 0.289; ring 16
+  /// + fine 8, sigmas 2: 0.428 / 0.277 but sphere 0.074 and, at 20k, Monge 0.506 -> 0.636).
+  /// Fine 8-10 and sigmas 3-4 are within +-0.03 on these; the ring 24 alone is worse than 16
+  /// (Monge 0.62).
+  /// Measured and dropped (same cases, smoothing on): a fixed threshold on |g_f| instead of
+  /// sigma_f (not scale-free; 0.45-0.50 on Monge); the fine slope's sandwich standard error as the
+  /// scale (it misses the fits' correlated errors: sphere 0.15); weighting by the fine-minus-ring
+  /// difference (a Lepski-style test: 0.45-0.47); the slope of the shape operators carried into
+  /// p's frame (s_uu, s_vv: no kink where k_max crosses k_min; with the exact k a cubic of them
+  /// over the ring of 16 reads 0.115 / 0.063, with the jets' k 0.58; as the fine ring 0.452 /
+  /// 0.267, sphere 0.074); a full cubic of k (rings 16-28: Monge 0.46-0.59); Richardson over two
+  /// rings (0.47-0.61). The rest of the Monge |e_max| error is the shrinkage on the flanks (|e|
+  /// 2-8: the estimate ~0.77 x the exact), as large with the exact k (ring 16 + fine 8: 0.335).
+  double fine_radius_factor = 0.0;
+  double fine_sigmas = 4.0;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
