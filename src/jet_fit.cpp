@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -226,17 +227,17 @@ class RingGatherer {
           if (stamp_[*j] != gen_) {
             stamp_[*j] = gen_;
             next_.push_back(*j);
-            cand_.emplace_back((pts.col(*j) - p).squaredNorm(), *j);
+            cand_.push_back(candidateKey((pts.col(*j) - p).squaredNorm(), *j));
           }
       frontier_.swap(next_);
     }
     const std::size_t k = std::min<std::size_t>(K, cand_.size());
-    // The k nearest, sorted: what partial_sort gives (the pairs are distinct, so the order is
+    // The k nearest, sorted: what partial_sort gives (the keys are distinct, so the order is
     // total), at about half its cost for k ~ half the candidates (the heap of 400 was 6 % of a
     // noisy run).
     if (k < cand_.size()) std::nth_element(cand_.begin(), cand_.begin() + k, cand_.end());
     std::sort(cand_.begin(), cand_.begin() + k);
-    for (std::size_t t = 0; t < k; ++t) out_.push_back(cand_[t].second);
+    for (std::size_t t = 0; t < k; ++t) out_.push_back(static_cast<int>(cand_[t] & 0xffffffffu));
     return out_;
   }
 
@@ -245,7 +246,15 @@ class RingGatherer {
   std::vector<unsigned> stamp_;
   unsigned gen_ = 0;
   std::vector<int> frontier_, next_, out_;
-  std::vector<std::pair<float, int>> cand_;
+  // (squared distance, index) as one integer: the bits of a float >= 0 order as its value, so
+  // the key orders exactly as the pair (distance, then index) did, with one integer compare
+  // instead of two floating-point ones and their branches (sorting was 5 % of a noisy run).
+  std::vector<std::uint64_t> cand_;
+  static std::uint64_t candidateKey(float d2, int j) {
+    std::uint32_t bits;
+    std::memcpy(&bits, &d2, sizeof bits);
+    return (std::uint64_t(bits) << 32) | std::uint32_t(j);
+  }
 };
 
 struct PointFitter {

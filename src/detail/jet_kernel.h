@@ -286,7 +286,7 @@ inline void selectOrderStatistics(double* v, int k, int h, bool need_prev, doubl
                                   double& s_h, double& s_prev) {
   if (k >= 64 && hint > 0.0 && std::isfinite(hint)) {
     const double lo = hint / 1.25, hi = hint * 1.25;
-    if (band.size() < std::size_t(k)) band.resize(k);
+    if (band.size() < 2 * std::size_t(k)) band.resize(2 * std::size_t(k));  // the band, then its inner band
     double* b = band.data();
     int below = 0, m = 0, above = 0;
     double max_below = -INFINITY;
@@ -325,6 +325,31 @@ inline void selectOrderStatistics(double* v, int k, int h, bool need_prev, doubl
     }
     if (below + m + above == k && below <= h && below + m > h) {
       const int r = h - below;
+      // Within an IRLS loop the median moves by a few per cent from one iteration to the next:
+      // a band of +-4 % around the hint holds about a fifth of this band, and the selection
+      // (its compares mispredicted half the time) runs on that. Same partition logic, so the
+      // same order statistics; where the rank falls outside it, the band as it is.
+      if (m >= 32) {
+        const double lo2 = hint / 1.04, hi2 = hint * 1.04;
+        double* b2 = b + m;  // band holds 2 k values: the band, then its inner band
+        int below2 = 0, m2 = 0;
+        double max_below2 = max_below;
+        for (int t = 0; t < m; ++t) {
+          const double x = b[t];
+          const bool is_below = x < lo2, in_band = !is_below && x <= hi2;
+          below2 += is_below;
+          max_below2 = is_below && x > max_below2 ? x : max_below2;
+          b2[m2] = x;
+          m2 += in_band;
+        }
+        if (below2 <= r && below2 + m2 > r) {
+          const int r2 = r - below2;
+          std::nth_element(b2, b2 + r2, b2 + m2);
+          s_h = b2[r2];
+          if (need_prev) s_prev = r2 > 0 ? *std::max_element(b2, b2 + r2) : max_below2;
+          return;
+        }
+      }
       std::nth_element(b, b + r, b + m);
       s_h = b[r];
       if (need_prev) s_prev = r > 0 ? *std::max_element(b, b + r) : max_below;
