@@ -117,6 +117,27 @@ double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t ra
   return rankOf(w.a, rank);
 }
 
+// Whether the plane with normal c scores below `best` (its rank-th smallest |d - median| is <
+// best), and then its score and offset. The same test as rankAbsResidual(...) < best, but a
+// plane that loses (most of them) is told by counting the residuals below `best`, without the
+// second selection.
+bool scoresBelow(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t rank, double best, double& score,
+                 double& offset) {
+  const std::size_t m = w.q.size();
+  w.d.resize(m);
+  for (std::size_t j = 0; j < m; ++j) w.d[j] = c.dot(w.q[j]);
+  w.a = w.d;
+  offset = rankOf(w.a, m / 2);
+  std::size_t below = 0;
+  for (std::size_t j = 0; j < m; ++j) {
+    w.a[j] = std::abs(w.d[j] - offset);
+    below += w.a[j] < best;
+  }
+  if (below <= std::min(rank, m - 1)) return false;  // the rank-th smallest is >= best
+  score = rankOf(w.a, rank);
+  return true;
+}
+
 // PCA of the points of the neighbourhood selected by `order[0, h)`: normal (sign unfixed),
 // surface variation; false if degenerate.
 bool pcaOf(const PlaneScratch& w, std::size_t h, Eigen::Vector3d& normal, double& variation) {
@@ -238,9 +259,8 @@ int refitOutlierPlanes(const Eigen::Matrix3Xf& points, const NeighborGraph& grap
       Eigen::Vector3d c = n0;
       double offset = offset0, best = rankAbsResidual(n0, w, h - 1, offset);
       auto consider = [&](const Eigen::Vector3d& cj) {
-        double oj;
-        const double sj = rankAbsResidual(cj, w, h - 1, oj);
-        if (sj < best) best = sj, offset = oj, c = cj;
+        double sj, oj;
+        if (scoresBelow(cj, w, h - 1, best, sj, oj)) best = sj, offset = oj, c = cj;
       };
       for (const int* j = graph.begin(i); j != graph.end(i); ++j)
         if (first_valid[*j]) consider(first.col(*j).cast<double>());
