@@ -99,6 +99,12 @@ void JetParams::validate() const {
   if (smoothing_order < 0 || smoothing_order > 2) throw std::invalid_argument("JetParams.smoothing_order must be 0, 1 or 2");
   if (!(smoothing_sigma_floor >= 0.0)) throw std::invalid_argument("JetParams.smoothing_sigma_floor must be >= 0");
   if (smoothing_iterations < 0) throw std::invalid_argument("JetParams.smoothing_iterations must be >= 0");
+  if (!(smoothing_normal_limit >= 0.0)) throw std::invalid_argument("JetParams.smoothing_normal_limit must be >= 0");
+  if (!(smoothing_feature_sigmas >= 0.0))
+    throw std::invalid_argument("JetParams.smoothing_feature_sigmas must be >= 0");
+  if (smoothing_feature_inner < 3) throw std::invalid_argument("JetParams.smoothing_feature_inner must be >= 3");
+  if (smoothing_feature_iterations < 1)
+    throw std::invalid_argument("JetParams.smoothing_feature_iterations must be >= 1");
   if (!(smoothing_debias >= 0.0)) throw std::invalid_argument("JetParams.smoothing_debias must be >= 0");
   if (!(smoothing_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.smoothing_outlier_cut must be >= 0");
   if (!(smoothing_noise_threshold >= 0.0))
@@ -556,6 +562,8 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
   const Eigen::VectorXf sig_max = field.sigma_k_max, sig_min = field.sigma_k_min;
   std::vector<char> ok(n);
   for (int i = 0; i < n; ++i) ok[i] = field.valid(i);
+  // The normal cut (cos of smoothing_normal_limit; -1 = off: the 60-degree filter alone).
+  const double normal_cos = prm.smoothing_normal_limit > 0.0 ? std::cos(prm.smoothing_normal_limit) : -1.0;
   const int nt = detail::resolveThreads(threads);
 #pragma omp parallel num_threads(nt)
   {
@@ -568,6 +576,9 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       double w, s, rw;
     };
     std::vector<Row, Eigen::aligned_allocator<Row>> rows;
+    std::vector<unsigned> stamp(normal_cos > -1.0 ? n : 0, 0u);
+    unsigned gen = 0;
+    std::vector<int> frontier, next;
 #pragma omp for schedule(dynamic, 64)
     for (int i = 0; i < n; ++i) {
       if (!ok[i] || (subset && !(*subset)[i])) continue;
@@ -583,9 +594,47 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       // spikes) would take the mean over; neighbours whose k_max or k_min lies more than cut x
       // 1.4826 MAD from the neighbourhood's median are left out.
       use.clear();
-      for (int t = -1; t < m; ++t) {
-        const int j = t < 0 ? i : nb[t];
-        if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
+      if (normal_cos > -1.0) {
+        // JetParams::smoothing_normal_limit: breadth-first from i through the graph edges among
+        // the gathered ring, not through samples whose normal turns by more than the limit (a
+        // sharp edge or the far side of a fillet), so what lies beyond is not reached either.
+        if (++gen == 0) {
+          std::fill(stamp.begin(), stamp.end(), 0u);
+          gen = 1;
+        }
+        const unsigned in_ring = gen;
+        if (++gen == 0) {  // (never with 2^32 points visited twice per point; kept for safety)
+          std::fill(stamp.begin(), stamp.end(), 0u);
+          gen = 2;
+        }
+        for (const int j : nb) stamp[j] = in_ring;
+        const unsigned seen = gen;
+        stamp[i] = seen;
+        frontier.assign(1, i);
+        if (ok[i]) use.push_back(i);
+        while (!frontier.empty()) {
+          next.clear();
+          for (const int v : frontier)
+            for (const int* jp = graph.begin(v); jp != graph.end(v); ++jp) {
+              const int j = *jp;
+              if (stamp[j] != in_ring) continue;  // outside the ring, or seen
+              stamp[j] = seen;
+              if (!ok[j] || !(normal.col(j).cast<double>().dot(np) >= normal_cos)) continue;
+              next.push_back(j);
+            }
+          for (const int j : next) use.push_back(j);
+          frontier.swap(next);
+        }
+        // Distance order again (the regression's inner ring reads the nearest first).
+        std::sort(use.begin() + (ok[i] ? 1 : 0), use.end(), [&](int a, int b) {
+          const float da = (pts.col(a) - pts.col(i)).squaredNorm(), db = (pts.col(b) - pts.col(i)).squaredNorm();
+          return da != db ? da < db : a < b;
+        });
+      } else {
+        for (int t = -1; t < m; ++t) {
+          const int j = t < 0 ? i : nb[t];
+          if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
+        }
       }
       double med[2] = {0.0, 0.0}, lim[2] = {INFINITY, INFINITY};
       const int c = static_cast<int>(use.size());
@@ -654,25 +703,24 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       Eigen::Matrix<double, 6, 6> N;
       Eigen::Matrix<double, 6, 3> R, C;
       int order = 0;
-      // JetParams::smoothing_iterations: Tukey reweighting on the residuals against the
-      // regression (in units of each fit's sigma, scale 1.4826 MAD): a ring of 250 holds wild
-      // fits the median cut keeps where k itself varies (a burst of spikes next to a bump).
-      for (int it = 0;; ++it) {
+      // Weighted least squares over the first `count` rows (weights w x rw) at the highest order
+      // up to max_order the rows support (a one-sided ring at a border, few valid neighbours:
+      // lower orders where the normal matrix is near singular). False if no weight is left.
+      auto solve = [&](int count, int max_order) {
         N.setZero();
         R.setZero();
-        for (const Row& row : rows) {
+        for (int q = 0; q < count; ++q) {
+          const Row& row = rows[q];
           const double w = row.w * row.rw;
           N.noalias() += w * row.q * row.q.transpose();
           R.noalias() += w * row.q * row.val.transpose();
         }
-        if (!(N(0, 0) > 0.0)) break;
-        // The highest order the neighbourhood supports (a one-sided ring at a border, few valid
-        // neighbours): lower orders where the normal matrix is near singular.
+        if (!(N(0, 0) > 0.0)) return false;
         C.setZero();
-        order = std::min(prm.smoothing_order, 2);
+        order = std::min(max_order, 2);
         for (; order >= 0; --order) {
           const int nc = order == 0 ? 1 : order == 1 ? 3 : 6;
-          if (cnt < 2 * nc) continue;
+          if (count < 2 * nc) continue;
           const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
           const Eigen::LDLT<Eigen::MatrixXd> ldlt(Nn);
           if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-8)) continue;
@@ -680,6 +728,37 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           break;
         }
         if (order < 0) C.row(0) = R.row(0) / N(0, 0);
+        return true;
+      };
+      // JetParams::smoothing_feature_sigmas: neighbours whose tensor lies far from the
+      // regression's prediction at their position, in units of their own fit's sigma, are
+      // weighted down (Tukey): across a fillet or a sharp edge the ring holds a second k
+      // population. The first prediction is a linear regression over the nearest
+      // smoothing_feature_inner (the centre's side of a feature dominates there); then the
+      // full regression is reweighted against itself smoothing_feature_iterations times.
+      if (prm.smoothing_feature_sigmas > 0.0 && cnt > prm.smoothing_feature_inner) {
+        const double c = prm.smoothing_feature_sigmas;
+        auto reweight = [&]() {
+          for (Row& row : rows) {
+            if (!(row.s > 0.0)) continue;
+            const Eigen::Vector3d e = row.val - C.transpose() * row.q;
+            const double t = std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]) / (c * row.s);
+            row.rw = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
+          }
+        };
+        if (solve(prm.smoothing_feature_inner, std::min(prm.smoothing_order, 1))) {
+          reweight();
+          for (int it = 1; it < prm.smoothing_feature_iterations; ++it) {
+            if (!solve(cnt, prm.smoothing_order)) break;
+            reweight();
+          }
+        }
+      }
+      // JetParams::smoothing_iterations: Tukey reweighting on the residuals against the
+      // regression (in units of each fit's sigma, scale 1.4826 MAD): a ring of 250 holds wild
+      // fits the median cut keeps where k itself varies (a burst of spikes next to a bump).
+      for (int it = 0;; ++it) {
+        if (!solve(cnt, prm.smoothing_order)) break;
         if (it >= prm.smoothing_iterations) break;
         res.resize(cnt);
         for (int q = 0; q < cnt; ++q) {

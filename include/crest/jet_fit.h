@@ -261,7 +261,7 @@ struct JetParams {
   /// the README demo (data/part_scan.ply, a CAD-like scan) goes from 15 lines (12 / 3, length
   /// 19.9) to 29 (21 / 8, 19.5): a ring of 250 reaches across its fillets and edges (a tighter
   /// normal cut, 0.9 instead of 0.5, gave 22; without the de-biasing 35 / 21). It needs a
-  /// feature-aware ring first (the extremality post-pass's normal cut, ExtremalityParams).
+  /// feature-aware ring first (smoothing_normal_limit and smoothing_feature_sigmas below: opt-in).
   int smoothing_neighbors = 16;
   double smoothing_noise_threshold = 0.05;
   /// Order of the smoothing's local regression in the tangent coordinates: 0 the weighted mean
@@ -306,6 +306,49 @@ struct JetParams {
   /// each fit's own sigma, and a fit that latched onto a burst of spikes can be wild with a
   /// small sigma (tests/test_jet_robustness).
   double smoothing_outlier_cut = 12.0;
+  /// Feature-aware smoothing ring (opt-in, 0 = off; default off, so the default output is bit
+  /// for bit that of before). smoothing_normal_limit (radians): the ring is walked breadth-first
+  /// through the graph edges among its gathered samples, from the point, and not through samples
+  /// whose normal turns from the point's by more than this (a sharp edge, the far side of a
+  /// fillet: what lies beyond is not reached either). smoothing_feature_sigmas: Tukey weights on
+  /// each neighbour's tensor residual against the regression, in units of that fit's own sigma
+  /// (c of the biweight); the first prediction is a linear regression over the
+  /// smoothing_feature_inner nearest (the centre's side of a feature dominates there), then
+  /// smoothing_feature_iterations - 1 reweightings against the full regression. Measured with
+  /// the opt-in quadratic over 250 (above) on data/part_scan.ply (60k, noise 0.15 x spacing; its
+  /// fillets read k ~ 25-38 with sigma_k ~ 2.4, the faces sigma_k ~ 0.05), first with plain PCA
+  /// normal starts (NormalParams::robust off; the default smoothing gives 15 lines, 12 / 3, the
+  /// quadratic opt-in 29, 21 / 8), and on the issue-3 table (5k, 0.2 x spacing + 2 % outliers,
+  /// k_max / k_min):
+  /// | normal limit, sigmas        | part_scan | ellipsoid     | Monge         | sphere        | torus         |
+  /// | off, off (quadratic opt-in) | 29        | 0.043 / 0.067 | 0.078 / 0.121 | 0.033 / 0.040 | 0.032 / 0.064 |
+  /// | off, 4                      | 32        | 0.055 / 0.071 | 0.081 / 0.131 |               | 0.039 / 0.064 |
+  /// | off, 8                      |           | 0.052 / 0.067 | 0.080 / 0.123 |               | 0.034 / 0.064 |
+  /// | 0.6, off                    | 32        |               |               |               |               |
+  /// | 0.4, off                    | 20        | 0.061 / 0.073 | 0.086 / 0.118 |               | 0.056 / 0.066 |
+  /// | 0.6, 4                      | 22        | 0.053 / 0.071 | 0.081 / 0.131 | 0.033 / 0.041 | 0.048 / 0.068 |
+  /// | 0.4, 4 (tests/test_jet_accuracy) | 16 (13 / 3) | 0.057 / 0.075 | 0.081 / 0.131 | 0.037 / 0.046 | 0.055 / 0.070 |
+  /// | 0.3, 4                      | 15 (12 / 3) | 0.062 / 0.080 |             |               | 0.060 / 0.073 |
+  /// (default, mean over 16: table 0.061 / 0.085, 0.093 / 0.140, 0.054 / 0.057, 0.052 / 0.091;
+  /// 3 iterations instead of 2 at 0.4 / 4: ellipsoid 0.057 / 0.075.) With the default robust
+  /// normal starts (after c9ceb00) part_scan reads 15 lines (11 / 4, length 19.73) with the
+  /// default smoothing and 14 (10 / 4, length 19.74) at 0.4 / 4: the same lines (vertices within
+  /// 2 spacings of a default line of the same type: 98.9 %, and of the default's within 2
+  /// spacings of these 98.7 %; rendered, the README picture's lines). Dropped: a normal cut
+  /// against the normal the centre's own shape operator predicts (exact on a sphere; part_scan 73
+  /// lines at 0.2 rad, ellipsoid k_max 0.097 / 0.075 at 0.2 / 0.3), hard rejection instead of
+  /// Tukey with the full regression as the first prediction (c = 6: table within 0.003 of the
+  /// quadratic opt-in, but part_scan 26 with the 0.6 cut; c = 4 with 0.5: 35), and the noisy
+  /// rounded box (20k: its k errors, 0.31 / 0.50, are the refits' own blur across the fillet
+  /// seams; opt-in 0.34 / 0.50, 0.4 / 4 0.32 / 0.51). Not the default yet: on the 5k table the cut
+  /// ring gives back much of the quadratic's gain (the 250-ring spans ~0.5 of the ellipsoid, over
+  /// which the normals turn by more than 0.4 rad wherever k > 0.8, and most of the torus' tube),
+  /// and the 20k crest lines, JetSigma's upper-bound premise and the robustness pins are not
+  /// measured with it.
+  double smoothing_normal_limit = 0.0;
+  double smoothing_feature_sigmas = 0.0;
+  int smoothing_feature_inner = 48;
+  int smoothing_feature_iterations = 2;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 
