@@ -313,6 +313,66 @@ Scene makeDepthScene(const SceneParams& sp) {
 
 }  // namespace
 
+std::vector<SceneFeature> partFeatures(double step) {
+  using V = Eigen::Vector3d;
+  std::vector<SceneFeature> fs;
+  auto add = [&](std::vector<V> pts, bool ridge, double half_width) {
+    SceneFeature f;
+    f.points.resize(3, static_cast<Eigen::Index>(pts.size()));
+    for (std::size_t i = 0; i < pts.size(); ++i) f.points.col(static_cast<Eigen::Index>(i)) = pts[i];
+    f.ridge = ridge, f.half_width = half_width;
+    fs.push_back(std::move(f));
+  };
+  auto segment = [&](V a, V b, bool ridge, double half_width = 0) {
+    const int n = std::max(2, static_cast<int>(std::ceil((b - a).norm() / step)) + 1);
+    std::vector<V> pts;
+    for (int i = 0; i < n; ++i) pts.push_back(a + (b - a) * (double(i) / (n - 1)));
+    add(pts, ridge, half_width);
+  };
+  auto arc = [&](double cx, double cy, double r, double a0, double a1, double z, bool ridge,
+                 double half_width = 0) {
+    const int n = std::max(2, static_cast<int>(std::ceil(std::abs(a1 - a0) * r / step)) + 1);
+    std::vector<V> pts;
+    for (int i = 0; i < n; ++i) {
+      const double a = a0 + (a1 - a0) * (double(i) / (n - 1));
+      pts.push_back({cx + r * std::cos(a), cy + r * std::sin(a), z});
+    }
+    add(pts, ridge, half_width);
+  };
+  const double ha = kA - kRc, hb = kB - kRc;
+  const double cx[4] = {ha, -ha, -ha, ha}, cy[4] = {hb, hb, -hb, -hb};
+  // Sharp rims of the block; the groove cuts the top one on both y = +-B sides.
+  for (const double z : {kH, -kH}) {
+    for (const double s : {-1.0, 1.0}) {
+      if (z > 0) {
+        segment({-ha, s * kB, z}, {kG0, s * kB, z}, true);
+        segment({kG1, s * kB, z}, {ha, s * kB, z}, true);
+      } else {
+        segment({-ha, s * kB, z}, {ha, s * kB, z}, true);
+      }
+      segment({s * kA, -hb, z}, {s * kA, hb, z}, true);
+    }
+    for (int c = 0; c < 4; ++c) arc(cx[c], cy[c], kRc, c * kPi / 2, (c + 1) * kPi / 2, z, true);
+  }
+  // The groove: convex rims on the top face and on the sides, concave floor edges.
+  for (const double x : {kG0, kG1}) {
+    segment({x, -kB, kH}, {x, kB, kH}, true);
+    for (const double s : {-1.0, 1.0}) segment({x, s * kB, kGz}, {x, s * kB, kH}, true);
+    segment({x, -kB, kGz}, {x, kB, kGz}, false);
+  }
+  for (const double s : {-1.0, 1.0}) segment({kG0, s * kB, kGz}, {kG1, s * kB, kGz}, true);
+  // Rounded vertical edges and the boss fillet: their middles, half a chord of the arc either way.
+  for (int c = 0; c < 4; ++c) {
+    const double a = c * kPi / 2 + kPi / 4;
+    const V m(cx[c] + kRc * std::cos(a), cy[c] + kRc * std::sin(a), 0);
+    segment({m.x(), m.y(), -kH}, {m.x(), m.y(), kH}, true, 2 * kRc * std::sin(kPi / 8));
+  }
+  const double c45 = std::cos(kPi / 4);
+  arc(kBx, kBy, kRb - kF + kF * c45, 0, 2 * kPi, kTop - kF + kF * c45, true, 2 * kF * std::sin(kPi / 8));
+  arc(kBx, kBy, kRb, 0, 2 * kPi, kH, false);  // the boss base
+  return fs;
+}
+
 std::vector<std::string> sceneNames() { return {"part", "blob", "depth_scene"}; }
 
 bool isScene(const std::string& name) {

@@ -33,5 +33,21 @@ bool isScene(const std::string& name);
 /// Throws std::invalid_argument for an unknown name.
 Scene makeScene(const std::string& name, const SceneParams& p);
 
+/// One crest line the part's geometry has, for scoring what `crest extract` finds on it: a dense
+/// polyline (samples at most `step` apart) along a sharp edge, or along the middle of a rounded
+/// edge, whose constant k_max leaves the crest anywhere across it: `half_width` is how far (in
+/// space) a found line may sit from `points` and still be on the feature (0 on a sharp edge, the
+/// half chord of the rounded arc otherwise).
+struct SceneFeature {
+  Eigen::Matrix3Xd points;
+  bool ridge = true;  ///< convex (ridge) or concave (valley)
+  double half_width = 0;
+};
+/// The part's features: its sharp top and bottom rims, the groove's sharp rims and floor edges,
+/// the boss's concave base (valleys: the groove floor edges and the boss base), the middles of
+/// the four rounded vertical edges and of the boss's top fillet. Same geometry as
+/// makeScene("part", ...) whatever its count, seed or noise.
+std::vector<SceneFeature> partFeatures(double step = 0.002);
+
 }  // namespace cli
 }  // namespace crest

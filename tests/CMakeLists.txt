@@ -25,6 +25,13 @@ foreach(src ${CREST_TEST_SOURCES})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 
+# The README demo's test scores the lines against the sample part's features (app-private scene
+# code, see apps/cli_scenes.h).
+if(TARGET test_cli_extract)
+  target_sources(test_cli_extract PRIVATE ${PROJECT_SOURCE_DIR}/apps/cli_scenes.cpp)
+  target_include_directories(test_cli_extract PRIVATE ${PROJECT_SOURCE_DIR}/apps)
+endif()
+
 # Consumer test: install crest into a scratch prefix, then configure/build/run a tiny project
 # that does find_package(crest) and links crest::crest.
 add_test(NAME consumer_install

@@ -4,6 +4,8 @@
 // whose PNG must show red ridges and blue valleys.
 #include "test_cli_util.h"
 
+#include "cli_scenes.h"
+
 #include "crest/io.h"
 #include "crest/render.h"
 
@@ -12,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <set>
 #include <sstream>
 
 namespace {
@@ -467,9 +470,10 @@ TEST(CliExtract, OrganizedDepthImageKeepsItsLayout) {
   EXPECT_GT(jsonNumber(j, "edges"), 0.0);
 }
 
-// The README main job: scripts/demo.sh runs exactly this command; its PNG shows the sample with
-// red ridges and blue valleys, and its lines file has vertices and edges.
-TEST(CliExtract, ReadmeMainJobWritesLinesAndAPictureWithRedAndBlueLines) {
+// The README main job: scripts/demo.sh runs exactly this command; its lines lie on the sample
+// part's sharp and rounded edges and cover them, its PNG shows the part with red ridges and blue
+// valleys.
+TEST(CliExtract, ReadmeMainJobFindsThePartsEdgesAndDrawsThemRedAndBlue) {
   const std::string demo = slurp(std::string(CREST_DATA_DIR) + "/../scripts/demo.sh");
   const std::string cmd = "extract data/part_scan.ply -o out/part_lines.ply --render out/part_lines.png";
   ASSERT_NE(demo.find(cmd), std::string::npos) << "scripts/demo.sh no longer runs: crest " << cmd;
@@ -501,6 +505,56 @@ TEST(CliExtract, ReadmeMainJobWritesLinesAndAPictureWithRedAndBlueLines) {
   EXPECT_GT(blue, 200) << "valleys drawn blue";
   EXPECT_GT(grey, n / 5) << "the shaded part";
   EXPECT_GT(background, n / 5);
+
+  // The lines are the part's features (cli::partFeatures: its sharp edges and the middles of its
+  // rounded ones). Precision: line vertices within `tol` of a feature of their own type; recall:
+  // feature samples with a line vertex of their type within `tol` (past the feature's half_width).
+  // The sample's spacing is 0.0119 (area 8.45, 60k points), so 0.02 is 1.7 spacings. Measured at
+  // c973a34: ridges P 1.000 R 0.954, valleys P 1.000 R 0.974 (0.01: 0.987 / 0.894, 0.979 / 0.927).
+  const auto features = crest::cli::partFeatures();
+  std::vector<Eigen::Vector3d> line_pts;
+  std::vector<bool> line_ridge;
+  std::set<int> line_ids;
+  for (const auto& v : p.vertices) {
+    line_pts.push_back({v[0], v[1], v[2]}), line_ridge.push_back(v[3] == 0);
+    line_ids.insert(static_cast<int>(v[4]));
+  }
+  for (const double tol : {0.01, 0.02, 0.05}) {
+    int precise[2] = {0, 0}, count[2] = {0, 0}, found[2] = {0, 0}, total[2] = {0, 0};
+    for (std::size_t i = 0; i < line_pts.size(); ++i) {
+      double best = INFINITY;
+      for (const auto& f : features)
+        if (f.ridge == line_ridge[i])
+          for (Eigen::Index j = 0; j < f.points.cols(); ++j)
+            best = std::min(best, (f.points.col(j) - line_pts[i]).norm() - f.half_width);
+      ++count[line_ridge[i]];
+      precise[line_ridge[i]] += best <= tol;
+    }
+    for (const auto& f : features)
+      for (Eigen::Index j = 0; j < f.points.cols(); ++j) {
+        bool hit = false;
+        for (std::size_t i = 0; i < line_pts.size() && !hit; ++i)
+          hit = line_ridge[i] == f.ridge && (line_pts[i] - f.points.col(j)).norm() <= tol + f.half_width;
+        ++total[f.ridge];
+        found[f.ridge] += hit;
+      }
+    const double rp = double(precise[1]) / count[1], rr = double(found[1]) / total[1];
+    const double vp = double(precise[0]) / count[0], vr = double(found[0]) / total[0];
+    std::printf("part_scan within %.2f of its features: ridges P %.3f R %.3f, valleys P %.3f R %.3f (%d / %d vertices)\n",
+                tol, rp, rr, vp, vr, count[1], count[0]);
+    if (tol == 0.02) {
+      EXPECT_GE(rp, 0.97) << "ridge vertices off the part's ridges";
+      EXPECT_GE(rr, 0.90) << "the part's ridges missed";
+      EXPECT_GE(vp, 0.97) << "valley vertices off the part's valleys";
+      EXPECT_GE(vr, 0.90) << "the part's valleys missed";
+    }
+  }
+  // The README caption quotes the line count (15 at c9ceb00); the robust normal starts once took it
+  // to 27 fragments of the same features unnoticed. A change that moves it out of this band must
+  // look at the picture and update the caption.
+  std::printf("part_scan: %zu lines\n", line_ids.size());
+  EXPECT_GE(line_ids.size(), 10u);
+  EXPECT_LE(line_ids.size(), 20u) << "the README demo's lines fragment: check data/example.png and the caption";
 }
 
 }  // namespace
