@@ -343,8 +343,13 @@ struct JetParams {
   /// seams; opt-in 0.34 / 0.50, 0.4 / 4 0.32 / 0.51). Not the default yet: on the 5k table the cut
   /// ring gives back much of the quadratic's gain (the 250-ring spans ~0.5 of the ellipsoid, over
   /// which the normals turn by more than 0.4 rad wherever k > 0.8, and most of the torus' tube),
-  /// and the 20k crest lines, JetSigma's upper-bound premise and the robustness pins are not
-  /// measured with it.
+  /// and the 20k crest lines (tests/test_crest_lines_accuracy, noisy P / R; default -> quadratic
+  /// opt-in -> 0.4 / 4) gain less: ellipsoid 0.956 / 0.966 -> 1.000 / 1.000 -> 0.975 / 0.975,
+  /// + 2 % outliers 0.963 / 0.965 -> 0.965 / 0.992 -> 0.913 / 0.965 (5 lines kept instead of 1),
+  /// Monge 0.920 / 0.817 -> 0.934 / 0.798 -> 0.909 / 0.805, + outliers 0.900 / 0.849 -> 0.886 /
+  /// 0.849 -> 0.917 / 0.856. JetSigma's upper-bound premise and the robustness pins are not
+  /// measured with it. Cost: as the quadratic opt-in (5k noisy ellipsoid / Monge, one run: 2.20
+  /// / 1.92 s against 2.33 / 2.05 s; the cut ring has fewer rows).
   double smoothing_normal_limit = 0.0;
   double smoothing_feature_sigmas = 0.0;
   int smoothing_feature_inner = 48;
