@@ -329,12 +329,14 @@ struct JetParams {
   /// | 0.6, 4                      | 22        | 0.053 / 0.071 | 0.081 / 0.131 | 0.033 / 0.041 | 0.048 / 0.068 |
   /// | 0.4, 4 (tests/test_jet_accuracy) | 16 (13 / 3) | 0.057 / 0.075 | 0.081 / 0.131 | 0.037 / 0.046 | 0.055 / 0.070 |
   /// | 0.3, 4                      | 15 (12 / 3) | 0.062 / 0.080 |             |               | 0.060 / 0.073 |
+  /// | 0.5, 4 (robust starts, c9ceb00) | 26 (20 / 6) | 0.054 / 0.072 |           |               | 0.051 / 0.069 |
   /// (default, mean over 16: table 0.061 / 0.085, 0.093 / 0.140, 0.054 / 0.057, 0.052 / 0.091;
   /// 3 iterations instead of 2 at 0.4 / 4: ellipsoid 0.057 / 0.075.) With the default robust
   /// normal starts (after c9ceb00) part_scan reads 15 lines (11 / 4, length 19.73) with the
   /// default smoothing and 14 (10 / 4, length 19.74) at 0.4 / 4: the same lines (vertices within
   /// 2 spacings of a default line of the same type: 98.9 %, and of the default's within 2
-  /// spacings of these 98.7 %; rendered, the README picture's lines). Dropped: a normal cut
+  /// spacings of these 98.7 %; rendered, the README picture's lines); at 0.5 / 4 already 26: the
+  /// margin is narrow. Dropped: a normal cut
   /// against the normal the centre's own shape operator predicts (exact on a sphere; part_scan 73
   /// lines at 0.2 rad, ellipsoid k_max 0.097 / 0.075 at 0.2 / 0.3), hard rejection instead of
   /// Tukey with the full regression as the first prediction (c = 6: table within 0.003 of the
