@@ -75,13 +75,17 @@ TEST(Extremality, EllipsoidExactCurvatureGivesExactExtremalities) {
   const int feature = r.countFrom(crest::ExtremalitySource::NearFeature);
   std::printf("ellipsoid exact k: signed rel L2 e_max %.4f e_min %.4f; gradient %d, near-umbilic %d, near-feature %d\n",
               emax, emin, grad, umb, feature);
-  EXPECT_LE(emax, 0.18);
-  EXPECT_LE(emin, 0.14);
-  EXPECT_GE(grad, 4850);  // measured 4878
+  // Ring 24 (the default with the fine ring of 8, which needs sigma_k and so only takes over
+  // where the feature cut shortens the ring): 0.173 / 0.152, every point a gradient (ring 16
+  // alone: 0.165 / 0.127, 4878 points).
+  EXPECT_LE(emax, 0.19);
+  EXPECT_LE(emin, 0.167);
+  EXPECT_GE(grad, 4850);  // measured 5000
   EXPECT_EQ(grad + umb + feature, 5000);
   // A finer ring has less bias (it is the curvature of k over the ring).
   crest::ExtremalityParams fine;
   fine.radius_factor = 8;
+  fine.fine_radius_factor = 0;
   const crest::ExtremalityResult rf = crest::estimateExtremalities(x.s.points, x.field, x.graph, fine);
   const double fmax = signedRel(x, rf, true), fmin = signedRel(x, rf, false);
   std::printf("ellipsoid exact k, radius 8: e_max %.4f e_min %.4f\n", fmax, fmin);
@@ -202,7 +206,7 @@ AutoAndOff autoAndOff(const char* surface, double noise, double outliers) {
 }
 
 // The pipeline hook on the issue-3 noisy case (0.2 x spacing + 2 % outliers, 5k ellipsoid):
-// Auto turns the post-pass on and |e| falls from the jets' 0.58 / 0.71 to 0.29 / 0.39; k, t and
+// Auto turns the post-pass on and |e| falls from the jets' 0.58 / 0.71 to 0.25 / 0.32; k, t and
 // everything else are the jets' bit for bit; 1 and 2 threads agree bit for bit.
 TEST(ExtremalityPipeline, NoisyEllipsoidAutoBeatsJetExtremalities) {
   const AutoAndOff r = autoAndOff("ellipsoid", 0.2, 0.02);
@@ -213,8 +217,8 @@ TEST(ExtremalityPipeline, NoisyEllipsoidAutoBeatsJetExtremalities) {
   crest_test::printMetrics("ellipsoid noisy auto", ma);
   crest_test::printMetrics("ellipsoid noisy jet e", mb);
   EXPECT_EQ(ma.invalid, 0);
-  EXPECT_LE(ma.e_max, 0.32);  // measured 0.293 + ~10 %; issue 3 bar 0.4
-  EXPECT_LE(ma.e_min, 0.40);  // the bar (measured 0.383)
+  EXPECT_LE(ma.e_max, 0.27);   // measured 0.246 + ~10 % (ring 16 alone: 0.293); issue 3 bar 0.4
+  EXPECT_LE(ma.e_min, 0.355);  // 0.322 (ring 16 alone: 0.383)
   EXPECT_LE(ma.e_max, 0.6 * mb.e_max);
   EXPECT_LE(ma.e_min, 0.6 * mb.e_min);
   ASSERT_EQ(a.field.quality, b.field.quality);
@@ -412,7 +416,7 @@ TEST(Extremality, SharpEdgeIsNotCrossed) {
   old.feature_fraction = 0.0;
   const crest::ExtremalityResult r = crest::estimateExtremalities(pts, f, g), o = crest::estimateExtremalities(pts, f, g, old);
   double worst = 0.0, old_err = 0.0;
-  int near_edge = 0, kept = 0, grad_a = 0;
+  int near_edge = 0, near_kept = 0, kept = 0, grad_a = 0;
   for (int i = 0; i < n; ++i) {
     const bool a = i % 2 == 0;
     const double exact = a ? 0.5 : 0.0;
@@ -427,12 +431,14 @@ TEST(Extremality, SharpEdgeIsNotCrossed) {
     if (a && pts(0, i) > -0.02f) {  // within ~1.5 spacings of the edge
       ++near_edge;
       old_err = std::max(old_err, std::abs(o.e_max[i] - exact));
-      EXPECT_EQ(r.source[i], static_cast<std::uint8_t>(crest::ExtremalitySource::NearFeature)) << i;
+      // Kept, or (the default fine ring, fine_radius_factor) the slope of the fine ring where the
+      // cut does not shorten it past feature_fraction: then exact too (worst below).
+      near_kept += r.source[i] == static_cast<std::uint8_t>(crest::ExtremalitySource::NearFeature);
     }
   }
   std::printf("sharp edge: worst gradient |e_max - exact| %.2e (without the cut %.3f next to the edge); kept %d, "
-              "gradient on A %d of %d, %d points next to the edge\n",
-              worst, old_err, kept, grad_a, n / 2, near_edge);
+              "gradient on A %d of %d, %d points next to the edge (%d kept)\n",
+              worst, old_err, kept, grad_a, n / 2, near_edge, near_kept);
   EXPECT_LE(worst, 1e-3);
   EXPECT_GE(old_err, 1.0);  // the step of k (2 -> 5) leaks into the slope without the cut
   EXPECT_GE(near_edge, 40);

@@ -160,8 +160,11 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   // Max |e|: ellipsoid 14.1, Monge 14.2 (measured + ~10 %). The run with curvature_scale = true
   // that repeated these cases is gone: on these clouds Auto takes that path, the same bits
   // (the tables were identical row for row).
-  expectNoisyWithin({{"ellipsoid", 0.067, 0.094, 0.32, 0.40, 1.0, 0.88, 15.5},
-                     {"monge", 0.102, 0.154, 0.65, 0.40, 1.0, 0.95, 15.7}},
+  // (post: the fine ring of the post-pass, ExtremalityParams::fine_radius_factor 8 with the ring
+  // of 24: ellipsoid |e| 0.246 / 0.322, max 9.9; Monge 0.535 / 0.310, max 18.3; plain LS 0.230 /
+  // 0.360 and 0.563 / 0.331.)
+  expectNoisyWithin({{"ellipsoid", 0.067, 0.094, 0.27, 0.355, 1.0, 0.88, 11.0},
+                     {"monge", 0.102, 0.154, 0.59, 0.34, 1.0, 0.95, 20.1}},
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf(
@@ -182,7 +185,8 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
   cp.jet.smoothing_debias = 1.0;
   cp.jet.smoothing_sigma_floor = 0.5;
   // No plain least-squares comparison here (ls_ratio 0): the opt-in's ratio is not a bar.
-  expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.33, 0.41, 0.0, 0.0}, {"monge", 0.085, 0.133, 0.61, 0.42, 0.0, 0.0}},
+  // (post: with the post-pass's fine ring |e| ellipsoid 0.240 / 0.294, Monge 0.470 / 0.298.)
+  expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 0.0, 0.0}, {"monge", 0.085, 0.133, 0.52, 0.33, 0.0, 0.0}},
                     cp, "(quadratic smoothing)", nullptr);
   if (!::testing::Test::HasFailure())
     std::printf("NOTE issue 3 noisy k bar 0.05 with the opt-in quadratic smoothing: met on the ellipsoid k_max only; "
@@ -204,7 +208,8 @@ TEST_F(JetAccuracy, NoisyFeatureAwareQuadraticSmoothingOptIn) {
   cp.jet.smoothing_sigma_floor = 0.5;
   cp.jet.smoothing_normal_limit = 0.4;
   cp.jet.smoothing_feature_sigmas = 4.0;
-  expectNoisyWithin({{"ellipsoid", 0.063, 0.083, 0.28, 0.41, 0.0, 0.0}, {"monge", 0.089, 0.144, 0.63, 0.43, 0.0, 0.0}},
+  // (post: with the post-pass's fine ring |e| ellipsoid 0.205 / 0.305, Monge 0.502 / 0.293.)
+  expectNoisyWithin({{"ellipsoid", 0.063, 0.083, 0.23, 0.335, 0.0, 0.0}, {"monge", 0.089, 0.144, 0.55, 0.325, 0.0, 0.0}},
                     cp, "(feature-aware)", nullptr);
   const auto surf = crest::makeSurface("ellipsoid");
   crest::SampleParams sp;
@@ -232,7 +237,8 @@ TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
   crest::CurvatureParams noise;
   noise.jet.noisy_scale = crest::JetParams::NoisyScale::Noise;
   // |e| from the gradient of k (extremality_mode Auto): ellipsoid 0.48 / 0.38, Monge 0.90 / 0.42.
-  expectNoisyWithin({{"ellipsoid", 0.245, 0.18, 0.53, 0.40, 1.2, 0.0}, {"monge", 0.167, 0.218, 1.68, 0.47, 1.0, 0.0}},
+  // (post: with the post-pass's fine ring ellipsoid 0.467 / 0.388, Monge 0.609 / 0.357.)
+  expectNoisyWithin({{"ellipsoid", 0.245, 0.18, 0.53, 0.40, 1.2, 0.0}, {"monge", 0.167, 0.218, 0.67, 0.39, 1.0, 0.0}},
                     noise, "(noisy_scale noise)", "(noise, plain LS)");
 }
 
@@ -250,7 +256,7 @@ TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormalsAndBoundedExtremalities
   // k (relative L2, measured + ~10 %): sphere 0.054 / 0.057, torus 0.051 / 0.091 (0.071 / 0.072
   // and 0.067 / 0.105 before the quartic check and the smoothing).
   const struct { const char* name; double R, k_max, k_min, e_max, e_min, e_abs_max; } cases[] = {
-      {"sphere", 1.0, 0.059, 0.063, 0.080, 0.073, 0.40},
+      {"sphere", 1.0, 0.059, 0.063, 0.059, 0.052, 0.29},  // post, fine ring: 0.0535 / 0.0470, max 0.262
       {"torus", 0.4, 0.057, 0.100, 0.097, 0.0234, 0.60}};  // ext: max 0.54 with the feature cut
   for (const auto& c : cases) {
     const auto m = run(c.name, 0.2, 0.02);

@@ -99,9 +99,10 @@ namespace crest {
 // is the jets' k_max field, whose error is smooth and differentiated here.
 struct ExtremalityParams {
   /// Ring radius in units of the local sample spacing (mean nearest-neighbour distance over the
-  /// point and its graph neighbours): 16, the crest-line optimum above and between the |e|
-  /// optima of 5k (11-24) and 20k (16-30) samples.
-  double radius_factor = 16.0;
+  /// point and its graph neighbours): 24 with the fine ring of 8 (fine_radius_factor; alone, 16
+  /// was the crest-line optimum above and between the |e| optima of 5k (11-24) and 20k (16-30)
+  /// samples).
+  double radius_factor = 24.0;
   /// Bending limit: the ring is cut to the ellipse (u |k_max| / bend)^2 + (v |k_min| / bend)^2
   /// <= 1 in the tangent frame, i.e. to where the normal turns by less than ~bend radians
   /// along each principal direction (farther out the tangent coordinates fold over a tight
@@ -181,7 +182,7 @@ struct ExtremalityParams {
   /// move. normal_limit 0.8 or 1.0 with 0.2 keep the ellipsoid at 0.28 / 0.35 but part_scan
   /// at 29-31 lines.
   double feature_fraction = 0.2;
-  /// Fine ring (0 = off, the default): the slopes are also fitted on the ring's samples within
+  /// Fine ring (0 = off; default 8, with the ring of 24 and sigmas 4): the slopes are also fitted on the ring's samples within
   /// fine_radius_factor x the local spacing and mixed in by their significance,
   ///   e = (1 - w) g + w g_f,   w = g_f^2 / (g_f^2 + (fine_sigmas x sigma_f / R_f)^2),
   /// g / g_f the ring's / the fine ring's slope, sigma_f the median sigma_k of the fine ring
@@ -216,7 +217,12 @@ struct ExtremalityParams {
   /// 0.267, sphere 0.074); a full cubic of k (rings 16-28: Monge 0.46-0.59); Richardson over two
   /// rings (0.47-0.61). The rest of the Monge |e_max| error is the shrinkage on the flanks (|e|
   /// 2-8: the estimate ~0.77 x the exact), as large with the exact k (ring 16 + fine 8: 0.335).
-  double fine_radius_factor = 0.0;
+  /// Cost: the ring of 24 holds ~2.25x the samples of 16; the post-pass took 3.6 -> 6.1 s (1
+  /// thread) on 30k noisy Monge samples against 16.3 s for the rest of computeCurvature (2
+  /// threads, loaded machine); only noisy clouds run it (extremality_mode Auto). 30k noisy Monge
+  /// |e_max| / |e_min|: ring 16 0.785 / 0.226, 24 + 8 0.597 / 0.218 (24 alone 0.447 / 0.262:
+  /// at that density the fine ring is too small; at 5k the ring of 24 alone reads 0.62).
+  double fine_radius_factor = 8.0;
   double fine_sigmas = 4.0;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
