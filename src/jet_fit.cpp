@@ -419,6 +419,13 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
   if (Kh >= K4) return 0;
   JetParams p4 = params;
   p4.degree = 4;
+  // Only k is read from these quartics: their IRLS stops on the coefficients of degree <= 2
+  // (JetWorkspace::stop_degree; back to 3 on return).
+  struct StopDegree {
+    JetWorkspace& ws;
+    ~StopDegree() { ws.stop_degree = 3; }
+  } restore{f.ws};
+  f.ws.stop_degree = 2;
   const detail::JetCore j4 = f.fitPrefix(K4 + 1, p4, false, 4);
   if (j4.quality != EstimateQuality::Ok || j4.degree != 4) return 0;
   float* ks[2] = {&out.k_max[i], &out.k_min[i]};
@@ -1016,6 +1023,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     const double sp = sps[ms / 2];
     // Every fit below: the guess's frame stopped after 2 solves (JetWorkspace::first_frame_iterations).
     f.ws.first_frame_iterations = 2;
+    f.ws.stop_sigma = detail::kRefitStopSigma;  // and stopped on the coefficients they read
     const bool directional = prm.extremality_anisotropy != 1.0;
     const int load = std::max({prm.scale_max_neighbors, directional ? prm.extremality_max_neighbors : 0,
                                prm.quartic_neighbors});

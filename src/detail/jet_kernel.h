@@ -127,9 +127,25 @@ struct JetWorkspace {
   // > 0: fitJetCoreAtDegree stops the IRLS of the first frame (the guess's) after this many
   // solves and always refits in the fitted normal's frame, converged there (see there).
   int first_frame_iterations = 0;
+  // > 0: irlsFitFixed's stop test reads only the coefficients of degree 1..stop_degree (those the
+  // caller reads: k comes from degree <= 2, e from degree 3; the constant term only places the
+  // origin), each converged when its step is below max(tolerance, stop_sigma x its own standard
+  // deviation scale * sqrt((A^T W A)^-1_jj)). The noisy refits set it (kRefitStopSigma): there
+  // the absolute tolerance is ~0.005 sigma of the quadratic coefficients, and the quartic check's
+  // degree-3 and 4 coefficients, which it does not read, kept iterating after k had settled.
+  // 0: every coefficient to the absolute tolerance. Fits that want the full covariance (their
+  // every coefficient is read: biasCorrect's quartic) always take the full test.
+  double stop_sigma = 0.0;
+  int stop_degree = 3;
   Eigen::VectorXd w0, w_start; // start weights of irlsFit / fitJetCore (no allocation per fit)
   Eigen::VectorXd w_prev;      // an IRLS iteration's weights before the update
 };
+
+/// JetWorkspace::stop_sigma of the noisy refits: a step of 0.05 sigma is far below what the fit
+/// knows. Measured on 5k / 10k noisy ellipsoids (0.2 x spacing + 2 % box outliers): IRLS solves of
+/// the quartic check -32 %, of the quadratic and cubic refits -10 to -19 %; the issue-3 table moves
+/// in the 4th digit.
+constexpr double kRefitStopSigma = 0.05;
 
 struct PolyFit {
   CoeffVec c;            // coefficients in scaled units
@@ -256,6 +272,26 @@ struct PivotedLdlt {
         c(a, b) = c(b, a) = sum;
       }
     return c;
+  }
+  /// Diagonal entries first..first+count-1 of the inverse (the pseudo-inverse of D as in solve),
+  /// by forward substitution as in inverseBlock3.
+  void inverseDiagonal(int first, int count, double* out) const {
+    for (int a = 0; a < count; ++a) {
+      double x[M];
+      for (int k = 0; k < M; ++k) x[k] = k == first + a ? 1.0 : 0.0;
+      for (int k = 0; k < M; ++k) std::swap(x[k], x[t[k]]);
+      int p = 0;
+      while (p < M && x[p] == 0.0) ++p;
+      for (int i = p + 1; i < M; ++i) {
+        double sum = 0.0;
+        for (int j = p; j < i; ++j) sum += L(i, j) * x[j];
+        x[i] -= sum;
+      }
+      double sum = 0.0;
+      for (int k = p; k < M; ++k)
+        if (std::abs(L(k, k)) > std::numeric_limits<double>::min()) sum += x[k] * x[k] / L(k, k);
+      out[a] = sum;
+    }
   }
   Mat inverse() const {
     Mat inv;
@@ -495,6 +531,27 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
   t_floor = prm.scale_floor / (1.4826 * dof_all);
   const bool floor_test = prm.scale_floor > 0.0 && 1.4826 * t_floor * dof_all <= prm.scale_floor;
   auto floorDecides = [&]() { return floor_test && below_floor >= admissible / 2 + 1; };
+  // JetWorkspace::stop_sigma: the coefficients of degree 1..stop_degree and their step limits
+  // max(tolerance, stop_sigma x sigma_j), from the factorisation at hand and the scale the
+  // weights were built with.
+  const double stop_f = want_cov ? 0.0 : ws.stop_sigma;
+  const int stop_last = stop_f > 0.0 ? jetCoeffCountC(std::min(std::max(ws.stop_degree, 1), degree)) - 1 : 0;
+  double step_limit[M] = {};
+  auto stepLimits = [&]() {
+    double dg[M];
+    ldlt.inverseDiagonal(1, stop_last, dg);
+    const double s = std::max(f.scale, prm.scale_floor);
+    for (int j = 0; j < stop_last; ++j)
+      step_limit[j] = std::max(prm.tolerance, stop_f * s * std::sqrt(std::max(dg[j], 0.0)));
+  };
+  // Whether step dc is converged (limits times `factor`): every coefficient below the tolerance,
+  // or (stop_sigma) those of degree 1..stop_degree below their limits.
+  auto stepConverged = [&](const Vec& dc, double factor) {
+    if (stop_last == 0) return dc.cwiseAbs().maxCoeff() < factor * prm.tolerance;
+    for (int j = 0; j < stop_last; ++j)
+      if (!(std::abs(dc[1 + j]) < factor * step_limit[j])) return false;
+    return true;
+  };
   for (int it = 0; it < iters; ++it) {
     weightedMoments<K, M>(ws.At.data(), kMaxJetMoments, ws.w.data(), ws.z.data(), n, mom.data(), b.data());
     for (int q = 0; q < M; ++q)
@@ -504,8 +561,9 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
     if (!c.allFinite()) return f;
     f.c = c;
     residuals(c);
-    const double converged = it > 0 ? (c - c_old).cwiseAbs().maxCoeff() : INFINITY;
-    if (prm.robust == RobustLoss::None || converged < prm.tolerance || it + 1 == iters) {
+    if (stop_last > 0 && prm.robust != RobustLoss::None) stepLimits();
+    const bool converged = it > 0 && stepConverged(c - c_old, 1.0);
+    if (prm.robust == RobustLoss::None || converged || it + 1 == iters) {
       scaleOfResiduals();  // the fit's scale
       break;
     }
@@ -542,7 +600,7 @@ inline PolyFit irlsFitFixed(JetWorkspace& ws, int n, const JetParams& prm, bool 
         if (dw != 0.0) g.noalias() += (dw * ws.r[i]) * ws.At.col(i).template head<M>();
       }
       const Vec dc = ldlt.solve(g);
-      if (dc.allFinite() && dc.cwiseAbs().maxCoeff() < 0.1 * prm.tolerance) {
+      if (dc.allFinite() && stepConverged(dc, 0.1)) {
         c += dc;
         f.c = c;
         residualsAndScale(c);
