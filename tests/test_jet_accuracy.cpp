@@ -172,6 +172,17 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
         "least squares (2 %% box outliers; see test_jet_robustness)\n");
 }
 
+// The opt-in quadratic smoothing of the shape-operator field: order 2 over 250 neighbours with
+// the Laplacian de-biasing and the sigma floor (JetParams::smoothing_order).
+crest::CurvatureParams quadraticSmoothingOptIn() {
+  crest::CurvatureParams cp;
+  cp.jet.smoothing_neighbors = 250;
+  cp.jet.smoothing_order = 2;
+  cp.jet.smoothing_debias = 1.0;
+  cp.jet.smoothing_sigma_floor = 0.5;
+  return cp;
+}
+
 TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
   // JetParams::smoothing_order 2 over 250 neighbours with the Laplacian de-biasing and the sigma
   // floor (opt-in; the default keeps the mean over 16, see JetParams::smoothing_neighbors for why).
@@ -179,11 +190,7 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
   // ellipsoid 0.0427 / 0.0665, 0.297 / 0.372 (default 0.0615 / 0.0852, 0.293 / 0.383); Monge
   // 0.0775 / 0.1212, 0.553 / 0.383 (0.0928 / 0.1398, 0.587 / 0.397); sphere 0.033 / 0.040,
   // torus 0.032 / 0.064 (0.054 / 0.057, 0.052 / 0.091). Asserted at measured + ~10 %.
-  crest::CurvatureParams cp;
-  cp.jet.smoothing_neighbors = 250;
-  cp.jet.smoothing_order = 2;
-  cp.jet.smoothing_debias = 1.0;
-  cp.jet.smoothing_sigma_floor = 0.5;
+  crest::CurvatureParams cp = quadraticSmoothingOptIn();
   // No plain least-squares comparison here (ls_ratio 0): the opt-in's ratio is not a bar.
   // (post: with the post-pass's fine ring |e| ellipsoid 0.240 / 0.294, Monge 0.470 / 0.298.)
   expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 0.0, 0.0}, {"monge", 0.085, 0.133, 0.52, 0.33, 0.0, 0.0}},
@@ -201,23 +208,13 @@ TEST_F(JetAccuracy, NoisyFeatureAwareQuadraticSmoothingOptIn) {
   // k_max / k_min: ellipsoid 0.0568 / 0.0751, Monge 0.0810 / 0.1310, sphere 0.0375 / 0.0458,
   // torus 0.0551 / 0.0699; |e_max| / |e_min| ellipsoid 0.252 / 0.374, Monge 0.573 / 0.392.
   // Asserted at measured + ~10 %; and 1 and 2 threads give the same bits.
-  crest::CurvatureParams cp;
-  cp.jet.smoothing_neighbors = 250;
-  cp.jet.smoothing_order = 2;
-  cp.jet.smoothing_debias = 1.0;
-  cp.jet.smoothing_sigma_floor = 0.5;
+  crest::CurvatureParams cp = quadraticSmoothingOptIn();
   cp.jet.smoothing_normal_limit = 0.4;
   cp.jet.smoothing_feature_sigmas = 4.0;
   // (post: with the post-pass's fine ring |e| ellipsoid 0.205 / 0.305, Monge 0.502 / 0.293.)
   expectNoisyWithin({{"ellipsoid", 0.063, 0.083, 0.23, 0.335, 0.0, 0.0}, {"monge", 0.089, 0.144, 0.55, 0.325, 0.0, 0.0}},
                     cp, "(feature-aware)", nullptr);
-  const auto surf = crest::makeSurface("ellipsoid");
-  crest::SampleParams sp;
-  sp.count = 2000;
-  sp.seed = 3;
-  sp.noise = 0.2;
-  sp.outlier_fraction = 0.02;
-  const crest::SurfaceSamples s = crest::sampleSurface(*surf, sp);
+  const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.02, 2000, 3);
   crest::CurvatureInput in;
   in.points = &s.points;
   cp.threads = cp.normals.threads = 1;
