@@ -737,6 +737,11 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
         if (order < 0) C.row(0) = R.row(0) / N(0, 0);
         return true;
       };
+      // Frobenius norm of a row's tensor residual against the regression C (s_uv counts twice).
+      auto tensorResidual = [&](const Row& row) {
+        const Eigen::Vector3d e = row.val - C.transpose() * row.q;
+        return std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]);
+      };
       // JetParams::smoothing_feature_sigmas: neighbours whose tensor lies far from the
       // regression's prediction at their position, in units of their own fit's sigma, are
       // weighted down (Tukey): across a fillet or a sharp edge the ring holds a second k
@@ -746,12 +751,8 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       if (prm.smoothing_feature_sigmas > 0.0 && cnt > prm.smoothing_feature_inner) {
         const double c = prm.smoothing_feature_sigmas;
         auto reweight = [&]() {
-          for (Row& row : rows) {
-            if (!(row.s > 0.0)) continue;
-            const Eigen::Vector3d e = row.val - C.transpose() * row.q;
-            const double t = std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]) / (c * row.s);
-            row.rw = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
-          }
+          for (Row& row : rows)
+            if (row.s > 0.0) row.rw = detail::robustWeight(RobustLoss::Tukey, tensorResidual(row) / (c * row.s));
         };
         if (solve(prm.smoothing_feature_inner, std::min(prm.smoothing_order, 1))) {
           reweight();
@@ -768,18 +769,12 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
         if (!solve(cnt, prm.smoothing_order)) break;
         if (it >= prm.smoothing_iterations) break;
         res.resize(cnt);
-        for (int q = 0; q < cnt; ++q) {
-          const Eigen::Vector3d e = rows[q].val - C.transpose() * rows[q].q;
-          res[q] = rows[q].s > 0.0 ? std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]) / rows[q].s : 0.0;
-        }
+        for (int q = 0; q < cnt; ++q) res[q] = rows[q].s > 0.0 ? tensorResidual(rows[q]) / rows[q].s : 0.0;
         dev.assign(res.begin(), res.end());
         std::nth_element(dev.begin(), dev.begin() + cnt / 2, dev.end());
         const double scale = 1.4826 * dev[cnt / 2] * 4.685;
         if (!(scale > 0.0)) break;
-        for (int q = 0; q < cnt; ++q) {
-          const double t = res[q] / scale;
-          rows[q].rw = t < 1.0 ? (1.0 - t * t) * (1.0 - t * t) : 0.0;
-        }
+        for (int q = 0; q < cnt; ++q) rows[q].rw = detail::robustWeight(RobustLoss::Tukey, res[q] / scale);
       }
       if (!(N(0, 0) > 0.0)) continue;
       Eigen::Matrix2d S2;

@@ -106,14 +106,19 @@ double rankOf(std::vector<double>& v, std::size_t rank) {
 // is the median of d. With rank = m / 2 the least-median-of-squares score of the plane with
 // normal c, with a higher rank the least-quantile one. Over the first m points of w.q (all of
 // them by default).
-double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t rank, double& offset,
-                       std::size_t m = std::size_t(-1)) {
-  m = std::min(m, w.q.size());
+// w.d = c . q over the first m points of w.q, w.a = |w.d - median|; returns the median.
+double residualsAboutMedian(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t m) {
   w.d.resize(m);
   for (std::size_t j = 0; j < m; ++j) w.d[j] = c.dot(w.q[j]);
   w.a = w.d;
-  offset = rankOf(w.a, m / 2);
+  const double offset = rankOf(w.a, m / 2);
   for (std::size_t j = 0; j < m; ++j) w.a[j] = std::abs(w.d[j] - offset);
+  return offset;
+}
+
+double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t rank, double& offset,
+                       std::size_t m = std::size_t(-1)) {
+  offset = residualsAboutMedian(c, w, std::min(m, w.q.size()));
   return rankOf(w.a, rank);
 }
 
@@ -124,15 +129,8 @@ double rankAbsResidual(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t ra
 bool scoresBelow(const Eigen::Vector3d& c, PlaneScratch& w, std::size_t rank, double best, double& score,
                  double& offset) {
   const std::size_t m = w.q.size();
-  w.d.resize(m);
-  for (std::size_t j = 0; j < m; ++j) w.d[j] = c.dot(w.q[j]);
-  w.a = w.d;
-  offset = rankOf(w.a, m / 2);
-  std::size_t below = 0;
-  for (std::size_t j = 0; j < m; ++j) {
-    w.a[j] = std::abs(w.d[j] - offset);
-    below += w.a[j] < best;
-  }
+  offset = residualsAboutMedian(c, w, m);
+  const std::size_t below = static_cast<std::size_t>(std::count_if(w.a.begin(), w.a.end(), [&](double a) { return a < best; }));
   if (below <= std::min(rank, m - 1)) return false;  // the rank-th smallest is >= best
   score = rankOf(w.a, rank);
   return true;
