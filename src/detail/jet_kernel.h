@@ -247,22 +247,24 @@ struct PivotedLdlt {
   /// forward substitutions only: with y = L^-1 Q e (Q the pivoting), e_a^T A^-1 e_b = y_a^T
   /// D^-1 y_b, and y is zero above the pivoted position of e, so each costs (M - p)^2 / 2
   /// instead of the M^2 + swaps of a full solve.
+  /// x = L^-1 P e_col (the permuted unit vector, forward-substituted); returns the first index
+  /// where x may be non-zero (the entries before it stay 0).
+  int forwardUnit(int col, double* x) const {
+    for (int k = 0; k < M; ++k) x[k] = k == col ? 1.0 : 0.0;
+    for (int k = 0; k < M; ++k) std::swap(x[k], x[t[k]]);
+    int p = 0;
+    while (p < M && x[p] == 0.0) ++p;
+    for (int i = p + 1; i < M; ++i) {
+      double sum = 0.0;
+      for (int j = p; j < i; ++j) sum += L(i, j) * x[j];
+      x[i] -= sum;
+    }
+    return p;
+  }
   Eigen::Matrix3d inverseBlock3(int first) const {
     double y[3][M];
     int start[3];
-    for (int a = 0; a < 3; ++a) {
-      double* x = y[a];
-      for (int k = 0; k < M; ++k) x[k] = k == first + a ? 1.0 : 0.0;
-      for (int k = 0; k < M; ++k) std::swap(x[k], x[t[k]]);
-      int p = 0;
-      while (p < M && x[p] == 0.0) ++p;
-      start[a] = p;
-      for (int i = p + 1; i < M; ++i) {
-        double sum = 0.0;
-        for (int j = p; j < i; ++j) sum += L(i, j) * x[j];
-        x[i] -= sum;
-      }
-    }
+    for (int a = 0; a < 3; ++a) start[a] = forwardUnit(first + a, y[a]);
     Eigen::Matrix3d c;
     for (int a = 0; a < 3; ++a)
       for (int b = a; b < 3; ++b) {
@@ -274,19 +276,11 @@ struct PivotedLdlt {
     return c;
   }
   /// Diagonal entries first..first+count-1 of the inverse (the pseudo-inverse of D as in solve),
-  /// by forward substitution as in inverseBlock3.
+  /// by forwardUnit as inverseBlock3.
   void inverseDiagonal(int first, int count, double* out) const {
     for (int a = 0; a < count; ++a) {
       double x[M];
-      for (int k = 0; k < M; ++k) x[k] = k == first + a ? 1.0 : 0.0;
-      for (int k = 0; k < M; ++k) std::swap(x[k], x[t[k]]);
-      int p = 0;
-      while (p < M && x[p] == 0.0) ++p;
-      for (int i = p + 1; i < M; ++i) {
-        double sum = 0.0;
-        for (int j = p; j < i; ++j) sum += L(i, j) * x[j];
-        x[i] -= sum;
-      }
+      const int p = forwardUnit(first + a, x);
       double sum = 0.0;
       for (int k = p; k < M; ++k)
         if (std::abs(L(k, k)) > std::numeric_limits<double>::min()) sum += x[k] * x[k] / L(k, k);
