@@ -97,6 +97,36 @@ namespace crest {
 // Where the 5k Monge |e_max| error sits: 65 % of the squared error at |e| 2-8 (the bump flanks,
 // 328 of 3570 points), 24 % at |e| < 0.5. With exact k the plane at R 8 reads 0.295: the limit
 // is the jets' k_max field, whose error is smooth and differentiated here.
+// Measured on 2026-12-25 (jets of 5349a40, 5k, 0.2 x spacing + 2 % box outliers, |e_max| /
+// |e_min| relative L2, mean of seeds 7, 1, 2; sphere: rms |e|; default 24 + 8 here: Monge 0.538 /
+// 0.308, ellipsoid 0.264 / 0.302, sphere 0.053 / 0.047, torus 0.588 / 0.141):
+// - What the Monge |e_max| error is made of: exact k, t and normals through this pass 0.391 /
+//   0.183; exact k with the jets' t 0.432 / 0.193; the jets' k with exact t 0.511 / 0.300. The
+//   jets' k error scaled by 0.5 (sigma_k with it): 0.432, best ring 16 + 5.66 0.413; by 0.25:
+//   0.382. The bar 0.4 needs the k error at ~1 / 3 of today's. Per |e| bin (seed 7): the flanks
+//   (|e| > 2, 328 points) carry 54 % of the squared error at 0.65 x the exact |e| (with the
+//   exact k 0.68 x: the pass's own bias), |e| < 0.5 (2691 points) 28 % at 1.95 x (noise).
+//   Single rings, jets' k / exact k: R 4 0.844 / 0.198, 8 0.647 / 0.266, 11.3 0.560 / 0.348,
+//   16 0.579 / 0.480, 24 0.698 / 0.659; the flank ratio at R 4 is 0.81 with the jets' k against
+//   0.92 with the exact k (the jets' own blur). Choosing per point the ring (4-24) nearest the
+//   exact |e| (an oracle) reads 0.318; using R 8 / 0.8 on the exact flank points only, 0.459.
+// - Mixes of the rings, all within +-0.02 of the default on Monge and worse elsewhere: the
+//   largest significant slope of rings 5.66-11.3 (tau 6): 0.517 / 0.272, torus 0.617; additive
+//   Richardson of 8 and 24 at half weight 0.514 / 0.276, ellipsoid 0.271, sphere 0.062; the
+//   multiplicative one g_8 (g_8 / g_R)^a, R 11.3-16, a 0.5-1, clamped 1.25-2: 0.521-0.572;
+//   a Wiener shrink of the result by the ring's significance (R 11.3-24, c 0.25-2: Monge 0.535-
+//   0.575; sphere 0.006-0.046 and torus |e_max| 0.35-0.57, but ellipsoid |e_min| up to 0.47);
+//   fine_sigmas 2 / 3 0.545 / 0.533; kernel_sigma 0.35 / 0.7 / uniform with fine 8 or 11.3:
+//   0.528-0.565; a fine ring elongated across t (semi-axes 1 x 2 or 0.7 x 1.4 of R_f):
+//   0.524-0.566; a Gaussian average of the result over the graph neighbours (t-aligned, 1-4
+//   spacings): 0.531-0.541, ellipsoid |e_max| 0.29-0.33; the fine ring grown to 0.3-0.8 / max
+//   |k| of p (at most 0.7 R): 0.575-0.605 / 0.33-0.43 (sphere 0.047-0.041).
+// - Other data: the jets' normals as the gradient of a cubic potential over the ring (e = 6 c_30):
+//   with exact normals R 16 0.256 / 0.223 (the k plane: 0.480), with the jets' normals R 11.3 /
+//   16 / 24 0.610 / 0.558 / 0.588, ellipsoid 0.41-0.42; averaged with the k slope (weight
+//   0.25-0.75) 0.512-0.556 (torus 0.44-0.52, ellipsoid 0.29-0.38). A cubic or quartic height
+//   fit of the raw positions over the ring (IRLS 1-6 steps): Monge 1.7 (R 24) to 40 (R 8),
+//   sphere 0.32 to 20.
 struct ExtremalityParams {
   /// Ring radius in units of the local sample spacing (mean nearest-neighbour distance over the
   /// point and its graph neighbours): 24 with the fine ring of 8 (fine_radius_factor; alone, 16
