@@ -105,6 +105,8 @@ void JetParams::validate() const {
   if (smoothing_feature_inner < 3) throw std::invalid_argument("JetParams.smoothing_feature_inner must be >= 3");
   if (smoothing_feature_iterations < 1)
     throw std::invalid_argument("JetParams.smoothing_feature_iterations must be >= 1");
+  if (!(smoothing_shrink_sigmas >= 0.0)) throw std::invalid_argument("JetParams.smoothing_shrink_sigmas must be >= 0");
+  if (smoothing_shrink_min < 1) throw std::invalid_argument("JetParams.smoothing_shrink_min must be >= 1");
   if (!(smoothing_debias >= 0.0)) throw std::invalid_argument("JetParams.smoothing_debias must be >= 0");
   if (!(smoothing_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.smoothing_outlier_cut must be >= 0");
   if (!(smoothing_noise_threshold >= 0.0))
@@ -580,12 +582,12 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
     struct Row {
       Eigen::Matrix<double, 6, 1> q;
       Eigen::Vector3d val;
-      double w, s, rw;
+      double w, s, rw, g;
     };
     std::vector<Row, Eigen::aligned_allocator<Row>> rows;
     std::vector<unsigned> stamp(normal_cos > -1.0 ? n : 0, 0u);
     unsigned gen = 0;
-    std::vector<int> frontier, next;
+    std::vector<int> frontier, next, level_use;
 #pragma omp for schedule(dynamic, 64)
     for (int i = 0; i < n; ++i) {
       if (!ok[i] || (subset && !(*subset)[i])) continue;
@@ -643,166 +645,227 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
         }
       }
-      double med[2] = {0.0, 0.0}, lim[2] = {INFINITY, INFINITY};
-      const int c = static_cast<int>(use.size());
-      if (cut > 0.0 && c >= 5) {
-        v0.resize(c);
-        v1.resize(c);
-        dev.resize(c);
-        for (int q = 0; q < c; ++q) {
-          v0[q] = k_max[use[q]];
-          v1[q] = k_min[use[q]];
-        }
-        for (int a = 0; a < 2; ++a) {
-          std::vector<double>& v = a ? v1 : v0;
-          std::nth_element(v.begin(), v.begin() + c / 2, v.end());
-          med[a] = v[c / 2];
-          for (int q = 0; q < c; ++q) dev[q] = std::abs(v[q] - med[a]);
-          std::nth_element(dev.begin(), dev.begin() + c / 2, dev.end());
-          if (dev[c / 2] > 0.0) lim[a] = cut * 1.4826 * dev[c / 2];
-        }
-      }
+      // JetParams::smoothing_shrink_sigmas (Lepski-style ring selection): the estimate over the
+      // nearest smoothing_shrink_min at order 0 (the mean, biased little over so few) is the
+      // reference; the full ring's regression is kept if it agrees with it within
+      // smoothing_shrink_sigmas x the ring's (spatially weighted rms) fit sigma, else its nearest
+      // half is tried, and so on; the reference itself when none agrees. Where the ring reaches
+      // across a sharp edge or a fillet the tensor field is not quadratic over it and the
+      // regression's centre value moves off (a face point's k pulled up by the edge, an edge's
+      // peak flattened); where it is smooth both read the same k within their noise.
       Eigen::Vector3d u = t_max.col(i).cast<double>();
       u = (u - u.dot(np) * np).normalized();
       const Eigen::Vector3d v = np.cross(u);
-      const double h = std::sqrt(h2);
-      // Weighted least squares of the three tangent components (s_uu, s_uv, s_vv) on the
-      // monomials 1, x, y, x^2, x y, y^2 (up to smoothing_order) of the tangent coordinates / h.
-      rows.clear();
-      for (const int j : use) {
-        if (std::abs(k_max[j] - med[0]) > lim[0] || std::abs(k_min[j] - med[1]) > lim[1]) continue;
-        const Eigen::Vector3d nq = normal.col(j).cast<double>();
-        const Eigen::Vector3d a = t_max.col(j).cast<double>(), b = t_min.col(j).cast<double>();
-        const Eigen::Matrix3d Rq = rotationOnto(nq, np);
-        const Eigen::Matrix3d Sq =
-            Rq * (double(k_max[j]) * a * a.transpose() + double(k_min[j]) * b * b.transpose()) * Rq.transpose();
-        const Eigen::Vector3d d = pts.col(j).cast<double>() - pi;
-        Row row;
-        row.w = std::exp(-2.0 * d.squaredNorm() / h2);
-        const double s2 = double(sig_max[j]) * sig_max[j] + double(sig_min[j]) * sig_min[j];
-        row.s = s2 > 0.0 && std::isfinite(s2) ? std::sqrt(s2) : 0.0;
-        if (row.s > 0.0) row.w /= s2;
-        const double x = d.dot(u) / h, y = d.dot(v) / h;
-        row.q << 1.0, x, y, x * x, x * y, y * y;
-        row.val = Eigen::Vector3d(u.dot(Sq * u), u.dot(Sq * v), v.dot(Sq * v));
-        row.rw = 1.0;
-        rows.push_back(row);
+      const bool shrinking = prm.smoothing_shrink_sigmas > 0.0 && prm.smoothing_order > 0 &&
+                             m > prm.smoothing_shrink_min;
+      int Lr = m, level_order = prm.smoothing_order;
+      Eigen::Matrix2d S2, Sref = Eigen::Matrix2d::Zero();
+      double sref = 0.0;
+      bool done = false;
+      bool reference = shrinking;  // the first pass computes the reference
+      if (reference) {
+        Lr = prm.smoothing_shrink_min;
+        level_order = 0;
       }
-      const int cnt = static_cast<int>(rows.size());
-      if (cnt == 0) continue;
-      // No fit weighs more than 1 / smoothing_sigma_floor^2 times one of the ring's median sigma:
-      // a fit that matched a burst of spikes exactly reads sigma ~ 1e-13 and would take over
-      // any ring it is in (5k Monge, seed 2, 5 % bursts of 8: k_pair 1.06 over 250 without this).
-      if (prm.smoothing_sigma_floor > 0.0) {
-        dev.clear();
-        for (const Row& row : rows)
-          if (row.s > 0.0) dev.push_back(row.s);
-        if (!dev.empty()) {
-          std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
-          const double floor = prm.smoothing_sigma_floor * dev[dev.size() / 2];
-          for (Row& row : rows)
-            if (row.s > 0.0 && row.s < floor) {
-              row.w *= (row.s * row.s) / (floor * floor);
-              row.s = floor;
-            }
+      for (;;) {
+        double h2L = h2;
+        if (Lr < m) {
+          const float dl = (pts.col(nb[Lr - 1]) - pts.col(i)).squaredNorm();
+          h2L = (pts.col(nb[Lr - 1]).cast<double>() - pi).squaredNorm();
+          level_use.clear();
+          for (const int j : use)
+            if ((pts.col(j) - pts.col(i)).squaredNorm() <= dl) level_use.push_back(j);
         }
-      }
-      Eigen::Matrix<double, 6, 6> N;
-      Eigen::Matrix<double, 6, 3> R, C;
-      int order = 0;
-      // Weighted least squares over the first `count` rows (weights w x rw) at the highest order
-      // up to max_order the rows support (a one-sided ring at a border, few valid neighbours:
-      // lower orders where the normal matrix is near singular). False if no weight is left.
-      auto solve = [&](int count, int max_order) {
-        N.setZero();
-        R.setZero();
-        for (int q = 0; q < count; ++q) {
-          const Row& row = rows[q];
-          const double w = row.w * row.rw;
-          N.noalias() += w * row.q * row.q.transpose();
-          R.noalias() += w * row.q * row.val.transpose();
-        }
-        if (!(N(0, 0) > 0.0)) return false;
-        C.setZero();
-        order = std::min(max_order, 2);
-        for (; order >= 0; --order) {
-          const int nc = order == 0 ? 1 : order == 1 ? 3 : 6;
-          if (count < 2 * nc) continue;
-          const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
-          const Eigen::LDLT<Eigen::MatrixXd> ldlt(Nn);
-          if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-8)) continue;
-          C.topRows(nc) = ldlt.solve(R.topRows(nc));
-          break;
-        }
-        if (order < 0) C.row(0) = R.row(0) / N(0, 0);
-        return true;
-      };
-      // Frobenius norm of a row's tensor residual against the regression C (s_uv counts twice).
-      auto tensorResidual = [&](const Row& row) {
-        const Eigen::Vector3d e = row.val - C.transpose() * row.q;
-        return std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]);
-      };
-      // JetParams::smoothing_feature_sigmas: neighbours whose tensor lies far from the
-      // regression's prediction at their position, in units of their own fit's sigma, are
-      // weighted down (Tukey): across a fillet or a sharp edge the ring holds a second k
-      // population. The first prediction is a linear regression over the nearest
-      // smoothing_feature_inner (the centre's side of a feature dominates there); then the
-      // full regression is reweighted against itself smoothing_feature_iterations times.
-      if (prm.smoothing_feature_sigmas > 0.0 && cnt > prm.smoothing_feature_inner) {
-        const double c = prm.smoothing_feature_sigmas;
-        auto reweight = [&]() {
-          for (Row& row : rows)
-            if (row.s > 0.0) row.rw = detail::robustWeight(RobustLoss::Tukey, tensorResidual(row) / (c * row.s));
-        };
-        if (solve(prm.smoothing_feature_inner, std::min(prm.smoothing_order, 1))) {
-          reweight();
-          for (int it = 1; it < prm.smoothing_feature_iterations; ++it) {
-            if (!solve(cnt, prm.smoothing_order)) break;
-            reweight();
+        const std::vector<int>& U = Lr < m ? level_use : use;
+        double med[2] = {0.0, 0.0}, lim[2] = {INFINITY, INFINITY};
+        const int c = static_cast<int>(U.size());
+        if (cut > 0.0 && c >= 5) {
+          v0.resize(c);
+          v1.resize(c);
+          dev.resize(c);
+          for (int q = 0; q < c; ++q) {
+            v0[q] = k_max[U[q]];
+            v1[q] = k_min[U[q]];
+          }
+          for (int a = 0; a < 2; ++a) {
+            std::vector<double>& v = a ? v1 : v0;
+            std::nth_element(v.begin(), v.begin() + c / 2, v.end());
+            med[a] = v[c / 2];
+            for (int q = 0; q < c; ++q) dev[q] = std::abs(v[q] - med[a]);
+            std::nth_element(dev.begin(), dev.begin() + c / 2, dev.end());
+            if (dev[c / 2] > 0.0) lim[a] = cut * 1.4826 * dev[c / 2];
           }
         }
-      }
-      // JetParams::smoothing_iterations: Tukey reweighting on the residuals against the
-      // regression (in units of each fit's sigma, scale 1.4826 MAD): a ring of 250 holds wild
-      // fits the median cut keeps where k itself varies (a burst of spikes next to a bump).
-      for (int it = 0;; ++it) {
-        if (!solve(cnt, prm.smoothing_order)) break;
-        if (it >= prm.smoothing_iterations) break;
-        res.resize(cnt);
-        for (int q = 0; q < cnt; ++q) res[q] = rows[q].s > 0.0 ? tensorResidual(rows[q]) / rows[q].s : 0.0;
-        dev.assign(res.begin(), res.end());
-        std::nth_element(dev.begin(), dev.begin() + cnt / 2, dev.end());
-        const double scale = 1.4826 * dev[cnt / 2] * 4.685;
-        if (!(scale > 0.0)) break;
-        for (int q = 0; q < cnt; ++q) rows[q].rw = detail::robustWeight(RobustLoss::Tukey, res[q] / scale);
-      }
-      if (!(N(0, 0) > 0.0)) continue;
-      Eigen::Matrix2d S2;
-      S2 << C(0, 0), C(0, 1), C(0, 1), C(0, 2);
-      if (order == 2 && prm.smoothing_debias > 0.0 && fit_radius) {
-        // A quadratic height fit over a disc of radius r reads the shape operator plus
-        // r^2 / 16 times its Laplacian (the quartic terms of the height projected on the
-        // quadratic ones); the regression's second-order terms estimate that Laplacian.
-        Eigen::Vector3d lap = 2.0 * (C.row(3) + C.row(5)).transpose() / h2;
-        if (prm.smoothing_debias_gate > 0.0) {
-          // Shrunk by L^2 / (L^2 + gate^2 var): var = a^T N^-1 a, the Laplacian's variance if the
-          // fits' errors were independent with the variances the weights assume (they are
-          // correlated: the gate absorbs that factor), so a Laplacian that is noise (the sphere's)
-          // corrects little.
-          Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
-          a[3] = a[5] = 2.0 / h2;
-          const double var = a.dot(N.ldlt().solve(a));
-          const double g2 = prm.smoothing_debias_gate * prm.smoothing_debias_gate * std::max(var, 0.0);
-          for (int c = 0; c < 3; ++c) lap[c] *= lap[c] * lap[c] / (lap[c] * lap[c] + g2 + 1e-300);
+        const double h = std::sqrt(h2L);
+        // Weighted least squares of the three tangent components (s_uu, s_uv, s_vv) on the
+        // monomials 1, x, y, x^2, x y, y^2 (up to smoothing_order) of the tangent coordinates / h.
+        rows.clear();
+        for (const int j : U) {
+          if (std::abs(k_max[j] - med[0]) > lim[0] || std::abs(k_min[j] - med[1]) > lim[1]) continue;
+          const Eigen::Vector3d nq = normal.col(j).cast<double>();
+          const Eigen::Vector3d a = t_max.col(j).cast<double>(), b = t_min.col(j).cast<double>();
+          const Eigen::Matrix3d Rq = rotationOnto(nq, np);
+          const Eigen::Matrix3d Sq =
+              Rq * (double(k_max[j]) * a * a.transpose() + double(k_min[j]) * b * b.transpose()) * Rq.transpose();
+          const Eigen::Vector3d d = pts.col(j).cast<double>() - pi;
+          Row row;
+          row.g = std::exp(-2.0 * d.squaredNorm() / h2L);
+          row.w = row.g;
+          const double s2 = double(sig_max[j]) * sig_max[j] + double(sig_min[j]) * sig_min[j];
+          row.s = s2 > 0.0 && std::isfinite(s2) ? std::sqrt(s2) : 0.0;
+          if (row.s > 0.0) row.w /= s2;
+          const double x = d.dot(u) / h, y = d.dot(v) / h;
+          row.q << 1.0, x, y, x * x, x * y, y * y;
+          row.val = Eigen::Vector3d(u.dot(Sq * u), u.dot(Sq * v), v.dot(Sq * v));
+          row.rw = 1.0;
+          rows.push_back(row);
         }
-        const double r1 = (*fit_radius)[2 * i], r2 = (*fit_radius)[2 * i + 1];
-        const double f1 = prm.smoothing_debias * r1 * r1 / 16.0, f2 = prm.smoothing_debias * r2 * r2 / 16.0;
-        S2(0, 0) -= f1 * lap[0];
-        S2(1, 1) -= f2 * lap[2];
-        S2(0, 1) -= 0.5 * (f1 + f2) * lap[1];
-        S2(1, 0) = S2(0, 1);
+        const int cnt = static_cast<int>(rows.size());
+        if (cnt == 0) break;
+        // No fit weighs more than 1 / smoothing_sigma_floor^2 times one of the ring's median sigma:
+        // a fit that matched a burst of spikes exactly reads sigma ~ 1e-13 and would take over
+        // any ring it is in (5k Monge, seed 2, 5 % bursts of 8: k_pair 1.06 over 250 without this).
+        if (prm.smoothing_sigma_floor > 0.0) {
+          dev.clear();
+          for (const Row& row : rows)
+            if (row.s > 0.0) dev.push_back(row.s);
+          if (!dev.empty()) {
+            std::nth_element(dev.begin(), dev.begin() + dev.size() / 2, dev.end());
+            const double floor = prm.smoothing_sigma_floor * dev[dev.size() / 2];
+            for (Row& row : rows)
+              if (row.s > 0.0 && row.s < floor) {
+                row.w *= (row.s * row.s) / (floor * floor);
+                row.s = floor;
+              }
+          }
+        }
+        Eigen::Matrix<double, 6, 6> N;
+        Eigen::Matrix<double, 6, 3> R, C;
+        int order = 0;
+        // Weighted least squares over the first `count` rows (weights w x rw) at the highest order
+        // up to max_order the rows support (a one-sided ring at a border, few valid neighbours:
+        // lower orders where the normal matrix is near singular). False if no weight is left.
+        auto solve = [&](int count, int max_order) {
+          N.setZero();
+          R.setZero();
+          for (int q = 0; q < count; ++q) {
+            const Row& row = rows[q];
+            const double w = row.w * row.rw;
+            N.noalias() += w * row.q * row.q.transpose();
+            R.noalias() += w * row.q * row.val.transpose();
+          }
+          if (!(N(0, 0) > 0.0)) return false;
+          C.setZero();
+          order = std::min(max_order, 2);
+          for (; order >= 0; --order) {
+            const int nc = order == 0 ? 1 : order == 1 ? 3 : 6;
+            if (count < 2 * nc) continue;
+            const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
+            const Eigen::LDLT<Eigen::MatrixXd> ldlt(Nn);
+            if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-8)) continue;
+            C.topRows(nc) = ldlt.solve(R.topRows(nc));
+            break;
+          }
+          if (order < 0) C.row(0) = R.row(0) / N(0, 0);
+          return true;
+        };
+        // Frobenius norm of a row's tensor residual against the regression C (s_uv counts twice).
+        auto tensorResidual = [&](const Row& row) {
+          const Eigen::Vector3d e = row.val - C.transpose() * row.q;
+          return std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]);
+        };
+        // JetParams::smoothing_feature_sigmas: neighbours whose tensor lies far from the
+        // regression's prediction at their position, in units of their own fit's sigma, are
+        // weighted down (Tukey): across a fillet or a sharp edge the ring holds a second k
+        // population. The first prediction is a linear regression over the nearest
+        // smoothing_feature_inner (the centre's side of a feature dominates there); then the
+        // full regression is reweighted against itself smoothing_feature_iterations times.
+        if (prm.smoothing_feature_sigmas > 0.0 && cnt > prm.smoothing_feature_inner) {
+          const double c = prm.smoothing_feature_sigmas;
+          auto reweight = [&]() {
+            for (Row& row : rows)
+              if (row.s > 0.0) row.rw = detail::robustWeight(RobustLoss::Tukey, tensorResidual(row) / (c * row.s));
+          };
+          if (solve(prm.smoothing_feature_inner, std::min(level_order, 1))) {
+            reweight();
+            for (int it = 1; it < prm.smoothing_feature_iterations; ++it) {
+              if (!solve(cnt, level_order)) break;
+              reweight();
+            }
+          }
+        }
+        // JetParams::smoothing_iterations: Tukey reweighting on the residuals against the
+        // regression (in units of each fit's sigma, scale 1.4826 MAD): a ring of 250 holds wild
+        // fits the median cut keeps where k itself varies (a burst of spikes next to a bump).
+        for (int it = 0;; ++it) {
+          if (!solve(cnt, level_order)) break;
+          if (it >= prm.smoothing_iterations) break;
+          res.resize(cnt);
+          for (int q = 0; q < cnt; ++q) res[q] = rows[q].s > 0.0 ? tensorResidual(rows[q]) / rows[q].s : 0.0;
+          dev.assign(res.begin(), res.end());
+          std::nth_element(dev.begin(), dev.begin() + cnt / 2, dev.end());
+          const double scale = 1.4826 * dev[cnt / 2] * 4.685;
+          if (!(scale > 0.0)) break;
+          for (int q = 0; q < cnt; ++q) rows[q].rw = detail::robustWeight(RobustLoss::Tukey, res[q] / scale);
+        }
+        if (!(N(0, 0) > 0.0)) break;
+        S2 << C(0, 0), C(0, 1), C(0, 1), C(0, 2);
+        if (order == 2 && prm.smoothing_debias > 0.0 && fit_radius) {
+          // A quadratic height fit over a disc of radius r reads the shape operator plus
+          // r^2 / 16 times its Laplacian (the quartic terms of the height projected on the
+          // quadratic ones); the regression's second-order terms estimate that Laplacian.
+          Eigen::Vector3d lap = 2.0 * (C.row(3) + C.row(5)).transpose() / h2L;
+          if (prm.smoothing_debias_gate > 0.0) {
+            // Shrunk by L^2 / (L^2 + gate^2 var): var = a^T N^-1 a, the Laplacian's variance if the
+            // fits' errors were independent with the variances the weights assume (they are
+            // correlated: the gate absorbs that factor), so a Laplacian that is noise (the sphere's)
+            // corrects little.
+            Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
+            a[3] = a[5] = 2.0 / h2L;
+            const double var = a.dot(N.ldlt().solve(a));
+            const double g2 = prm.smoothing_debias_gate * prm.smoothing_debias_gate * std::max(var, 0.0);
+            for (int c = 0; c < 3; ++c) lap[c] *= lap[c] * lap[c] / (lap[c] * lap[c] + g2 + 1e-300);
+          }
+          const double r1 = (*fit_radius)[2 * i], r2 = (*fit_radius)[2 * i + 1];
+          const double f1 = prm.smoothing_debias * r1 * r1 / 16.0, f2 = prm.smoothing_debias * r2 * r2 / 16.0;
+          S2(0, 0) -= f1 * lap[0];
+          S2(1, 1) -= f2 * lap[2];
+          S2(0, 1) -= 0.5 * (f1 + f2) * lap[1];
+          S2(1, 0) = S2(0, 1);
+        }
+        if (!S2.allFinite()) break;
+        if (!shrinking) {
+          done = true;
+          break;
+        }
+        if (reference) {
+          Sref = S2;
+          double ws = 0.0, wg = 0.0;
+          for (const Row& row : rows)
+            if (row.s > 0.0) {
+              ws += row.g * row.s * row.s;
+              wg += row.g;
+            }
+          sref = wg > 0.0 ? std::sqrt(ws / wg) : 0.0;
+          reference = false;
+          Lr = m;
+          level_order = prm.smoothing_order;
+          continue;
+        }
+        const Eigen::Matrix2d dS = S2 - Sref;  // Frobenius norm, s_uv counted twice
+        if (std::sqrt(dS(0, 0) * dS(0, 0) + 2.0 * dS(0, 1) * dS(0, 1) + dS(1, 1) * dS(1, 1)) <=
+            prm.smoothing_shrink_sigmas * sref) {
+          done = true;
+          break;
+        }
+        Lr /= 2;
+        if (Lr <= prm.smoothing_shrink_min) {  // none agrees: the reference
+          S2 = Sref;
+          done = true;
+          break;
+        }
       }
-      if (!S2.allFinite()) continue;
+      if (!done) continue;
       const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(S2);
       Eigen::Vector3d tm = (es.eigenvectors()(0, 1) * u + es.eigenvectors()(1, 1) * v).normalized();
       if (!tm.allFinite()) continue;

@@ -356,6 +356,30 @@ struct JetParams {
   double smoothing_feature_sigmas = 0.0;
   int smoothing_feature_inner = 48;
   int smoothing_feature_iterations = 2;
+  /// Lepski-style ring selection of the quadratic smoothing (smoothing_order > 0; 0 = off): the
+  /// mean over the nearest smoothing_shrink_min (order 0, the old default smoothing) is the
+  /// reference; the regression over the full ring is kept where its centre tensor agrees with
+  /// it within smoothing_shrink_sigmas x the ring's rms fit sigma (spatially weighted), else
+  /// the nearest half is tried (250, 125, 62, 31), and the reference is kept when none agrees.
+  /// It reads neither normals nor k thresholds: where the ring reaches across a sharp edge or a
+  /// fillet the tensor field is not quadratic over it and the regression's centre value moves
+  /// off the local mean (a face point pulled up by the edge, an edge's peak flattened); where
+  /// the surface is smooth the two agree within their noise. Measured with the quadratic opt-in
+  /// over 250 (5k, 0.2 x spacing + 2 % outliers, k_max / k_min; part_scan lines, demo test P / R
+  /// within 0.02, ridges / valleys):
+  /// | shrink test                      | ellipsoid     | Monge         | sphere        | torus         | part_scan |
+  /// | off (quadratic opt-in)           | 0.042 / 0.067 | 0.078 / 0.121 | 0.033 / 0.040 | 0.033 / 0.065 | 43 (34 / 9): P 0.992 / 0.997, R 0.947 / 0.923 |
+  /// | 5 sigmas                         | 0.042 / 0.067 | 0.078 / 0.121 | same          | same          | 24 (19 / 5) |
+  /// | 3                                | 0.043 / 0.067 | 0.077 / 0.121 | same          | same          | 20 (15 / 5) |
+  /// | 2.5 (the default)                | 0.043 / 0.067 | 0.077 / 0.122 | same          | same          | 18 (15 / 3): P 0.998 / 1.000, R 0.977 / 0.985 |
+  /// | 2                                | 0.044 / 0.067 | 0.077 / 0.123 | same          | 0.033 / 0.065 | 19 (15 / 4) |
+  /// (the default mean over 16: 19 lines, 15 / 4, P 0.999 / 0.998, R 0.945 / 0.983.) Dropped: a
+  /// per-row test (shrink while more than a fraction f of the ring's rows, spatially weighted,
+  /// lie more than c of their own sigma off the regression): f 0.1, c 3: ellipsoid 0.059 /
+  /// 0.073, Monge 0.071 / 0.118, part_scan 18; f 0.2 c 3: 0.053 / 0.070, 27 lines; f 0.1 c 4:
+  /// 0.053 / 0.069, 23; f 0.2 c 4: 0.045 / 0.067, 28 (the ellipsoid's tips fail it).
+  double smoothing_shrink_sigmas = 2.5;
+  int smoothing_shrink_min = 16;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 
