@@ -272,12 +272,16 @@ TEST(CrestLineExtraction, PclPathMatchesTheCoreOnANoisyCloud) {
               "without sigma_k %d (%.3f); noise_k %.4f / %.4f / %.4f\n",
               before, core_lines.size(), core_lines.totalLength(), lines.size(), lines.totalLength(), without.size(),
               without.totalLength(), core_lines.report.noise_k, lines.report.noise_k, without.report.noise_k);
-  ASSERT_GT(before, 15.0);  // 17.6 (33.5 with the jets' own e)
+  // 17.6 with the mean over 16 (33.5 with the jets' own e); 13.4 with the quadratic smoothing over
+  // 250 (JetParams::smoothing_shrink_sigmas, the default since), asserted at - ~10 %.
+  ASSERT_GT(before, 12.0);
   EXPECT_EQ(lines.report.length_before, before);
   EXPECT_EQ(lines.report.noise_k, core_lines.report.noise_k);
   expectSameLines(lines, core_lines);
   EXPECT_LT(lines.totalLength(), 0.02 * before);    // issue 5's bar for Dupin cyclides
-  EXPECT_GT(without.totalLength(), 0.02 * before);  // what the point type without sigma_k gave
+  // What the point type without sigma_k gave with the mean over 16 (> 0.02 x before); the
+  // quadratic smoothing's field keeps no line here even without sigma_k (0.000 measured).
+  EXPECT_GE(without.totalLength(), lines.totalLength());
 }
 
 }  // namespace

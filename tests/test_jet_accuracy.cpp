@@ -163,8 +163,12 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   // (post: the fine ring of the post-pass, ExtremalityParams::fine_radius_factor 8 with the ring
   // of 24: ellipsoid |e| 0.246 / 0.322, max 9.9; Monge 0.535 / 0.310, max 18.3; plain LS 0.230 /
   // 0.360 and 0.563 / 0.331.)
-  expectNoisyWithin({{"ellipsoid", 0.067, 0.094, 0.27, 0.355, 1.0, 0.88, 11.0},
-                     {"monge", 0.102, 0.154, 0.59, 0.34, 1.0, 0.95, 20.1}},
+  // With the quadratic smoothing over 250 and its ring selection (the default since; JetParams::
+  // smoothing_shrink_sigmas), re-pinned at measured + ~10 %: k ellipsoid 0.0424 / 0.0666, Monge
+  // 0.0776 / 0.1215; |e| 0.240 / 0.295 and 0.470 / 0.299, max |e| 8.9 and 18.4; robust vs plain
+  // LS on k 1.12x / 1.10x, on |e_max| 0.93x / 0.98x.
+  expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 1.0, 0.88, 9.8},
+                     {"monge", 0.085, 0.134, 0.52, 0.33, 1.0, 0.95, 20.3}},
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf(
@@ -180,6 +184,7 @@ crest::CurvatureParams quadraticSmoothingOptIn() {
   cp.jet.smoothing_order = 2;
   cp.jet.smoothing_debias = 1.0;
   cp.jet.smoothing_sigma_floor = 0.5;
+  cp.jet.smoothing_shrink_sigmas = 0.0;  // without the ring selection (the default's, since)
   return cp;
 }
 
@@ -252,9 +257,12 @@ TEST_F(JetAccuracy, NoisyClosedSurfacesKeepOutwardNormalsAndBoundedExtremalities
   // torus 0.087 / 0.020, max 0.54.)
   // k (relative L2, measured + ~10 %): sphere 0.054 / 0.057, torus 0.051 / 0.091 (0.071 / 0.072
   // and 0.067 / 0.105 before the quartic check and the smoothing).
+  // With the quadratic smoothing over 250 and its ring selection (the default since; JetParams::
+  // smoothing_shrink_sigmas), re-pinned at measured + ~10 %: k sphere 0.0328 / 0.0400, torus
+  // 0.0330 / 0.0645; |e| x R^2 sphere 0.040 / 0.037, max 0.155; torus 0.058 / 0.016, max 0.18.
   const struct { const char* name; double R, k_max, k_min, e_max, e_min, e_abs_max; } cases[] = {
-      {"sphere", 1.0, 0.059, 0.063, 0.059, 0.052, 0.29},  // post, fine ring: 0.0535 / 0.0470, max 0.262
-      {"torus", 0.4, 0.057, 0.100, 0.097, 0.0234, 0.60}};  // ext: max 0.54 with the feature cut
+      {"sphere", 1.0, 0.036, 0.044, 0.044, 0.040, 0.17},  // post, fine ring: 0.0535 / 0.0470, max 0.262
+      {"torus", 0.4, 0.036, 0.071, 0.064, 0.018, 0.20}};  // ext: max 0.54 with the feature cut
   for (const auto& c : cases) {
     const auto m = run(c.name, 0.2, 0.02);
     const double r2 = c.R * c.R;
@@ -288,7 +296,11 @@ namespace {
 // ("fits", [0.8, 1.3]) and the default only for being an upper bound that is not loose by more
 // than 1 / 0.6 ([0.6, 1.0]). Measured / predicted (k_max, k_min), seed 11: cylinder default
 // 0.72 / 0.89, fits (curvature path with the quartic check, no smoothing) see the test output;
-// sphere default 0.77 / 0.81.
+// sphere default 0.77 / 0.81. With the quadratic smoothing over 250 and its ring selection (the
+// default since; JetParams::smoothing_shrink_sigmas) the default path averages more: cylinder
+// 0.47 / 0.76, sphere 0.50 / 0.52, so its lower bound moved 0.6 -> 0.42 (measured - ~10 %); the
+// gain is still not modelled (the fits' errors are correlated over ~ a fit radius, which a
+// model of the smoothed variance would need), sigma_k stays the fits' upper bound.
 // Before the smoothing: cylinder default 1.12 / 1.11, curvature_scale
 // 0.95 / 0.99; sphere default 1.14 / 1.23, curvature_scale 1.03 / 1.05. The default path sat
 // higher because its K follows the local noise estimate, which varies from point to point, and
@@ -351,7 +363,7 @@ TEST(JetSigma, PredictedSigmaMatchesMeasuredSpread) {
       const int n = sigmaRatio(surface, std::string(surface) == "sphere", path ? cs : def,
                                path ? "fits" : "default", ratio);
       EXPECT_GT(n, 4000) << surface;
-      const double lo = path ? 0.8 : 0.6, hi = path ? 1.3 : 1.0;
+      const double lo = path ? 0.8 : 0.42, hi = path ? 1.3 : 1.0;
       for (int a = 0; a < 2; ++a) {
         EXPECT_GT(ratio[a], lo) << surface << " path " << path << (a ? " k_min" : " k_max");
         EXPECT_LT(ratio[a], hi) << surface << " path " << path << (a ? " k_min" : " k_max");

@@ -207,10 +207,18 @@ TEST(JetRobustness, SampledSpikesLieAlongTheNormalAtTheirDistance) {
 // curvature, 0.24, and the neighbourhoods wrap around); 10 % isolated -> 0.148, all of it ONE
 // point whose PCA normal guess is 85 degrees off (spikes in its 20 nearest): the jet fitted in
 // that frame reads k = -4.24 / -4.24 (exact 0.81 / 0.47), with sigma_k 1.05 flagging it.
+// With the quadratic smoothing over 250 and its ring selection (the default since; JetParams::
+// smoothing_shrink_sigmas), seed 7: isolated 2 % 1.23 / 1.29 (bound 1.34 / 1.28), bursts of 8 at
+// 2 % 1.82 / 1.47 (1.93 / 1.43), at 5 % 2.44 / 2.39 (3.29 / 2.40); robust with / without outliers
+// 1.03 / 1.01, 1.00 / 0.99, 1.27 / 1.02 (outlier-free robust k_pair 0.0455 / 0.1000, from 0.054 /
+// 0.115 with the mean over 16). Moved and re-pinned at measured -/+ ~10 %: Monge bursts of 8 at
+// 2 % ratio 1.53 -> 1.32 (plain LS gains from the wider smoothing too: its k_pair 0.150 -> 0.145),
+// ellipsoid 5 % bursts immunity 1.27 -> 1.40 and ratio / bound 0.74 -> 0.67 (the outlier-free
+// robust k fell more than the one with the bursts: 0.0580 against 0.0455).
 const Case kCases[] = {
     {"spike 2%", Model::Spike, 0.02, 1, {1.14, 1.18}, {1.06, 1.06}, {0.9, 0.9}, {0.96, 1.2}},
-    {"spike 2% bursts of 8", Model::Spike, 0.02, 8, {1.68, 1.53}, {1.06, 1.06}, {0.9, 0.9}, {1.41, 1.62}},
-    {"spike 5% bursts of 8", Model::Spike, 0.05, 8, {2.0, 2.0}, {1.27, 1.14}, {0.74, 0.86}, {0.0, 0.0}},
+    {"spike 2% bursts of 8", Model::Spike, 0.02, 8, {1.68, 1.32}, {1.06, 1.06}, {0.9, 0.9}, {1.41, 1.62}},
+    {"spike 5% bursts of 8", Model::Spike, 0.05, 8, {2.0, 2.0}, {1.40, 1.14}, {0.67, 0.86}, {0.0, 0.0}},
 };
 
 void robustVsPlain(int si) {
@@ -261,6 +269,7 @@ void robustVsPlain(int si) {
 TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
   const crest::SurfaceSamples s = crest_test::seededSamples("monge", 0.2, 0.05, 5000, 2, Model::Spike, 8);
   const crest::SurfaceSamples free_cloud = crest_test::seededSamples("monge", 0.2, 0.0, 5000, 2, Model::Spike, 8);
+  bool mean16 = false;
   auto run = [&](const crest::SurfaceSamples& c, double cut) {
     crest::CurvatureInput in;
     in.points = &c.points;
@@ -270,15 +279,29 @@ TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
     // normal pass (the default since) that fit is gone and the cut has nothing to do here: cut on
     // or off, k_pair 0.1199 (k_min 0.1368).
     p.normals.robust.enabled = false;
+    if (mean16) {  // the smoothing the cut was made for: the weighted mean over 16, no sigma floor
+      p.jet.smoothing_neighbors = 16;
+      p.jet.smoothing_order = 0;
+      p.jet.smoothing_debias = 0.0;
+      p.jet.smoothing_sigma_floor = 0.0;
+    }
     return crest_test::evaluateField(c, crest::computeCurvature(in, p).field, false, kBoundaryMargin);
   };
   const double cut = crest::JetParams{}.smoothing_outlier_cut;
   const auto def = run(s, cut), off = run(s, 0.0), free = run(free_cloud, cut);
+  mean16 = true;
+  const auto def16 = run(s, cut), off16 = run(s, 0.0), free16 = run(free_cloud, cut);
   std::printf("monge seed 2, 5%% bursts of 8: k_pair (k_min) default %.4f (%.4f), cut off %.4f (%.4f), "
-              "without outliers %.4f (%.4f)\n", def.k_pair, def.k_min, off.k_pair, off.k_min, free.k_pair, free.k_min);
+              "without outliers %.4f (%.4f); mean over 16: %.4f (%.4f), cut off %.4f (%.4f), without outliers "
+              "%.4f (%.4f)\n", def.k_pair, def.k_min, off.k_pair, off.k_min, free.k_pair, free.k_min, def16.k_pair,
+              def16.k_min, off16.k_pair, off16.k_min, free16.k_pair, free16.k_min);
   EXPECT_GT(cut, 0.0);
-  EXPECT_LE(def.k_pair, 1.25 * free.k_pair);  // 1.15 measured
-  EXPECT_GT(off.k_pair, 1.8 * def.k_pair);    // 2.27 measured: the failure the cut removes
+  // The default quadratic over 250 (JetParams::smoothing_shrink_sigmas): its sigma floor takes the
+  // wild fit's weight away with or without the cut (1.12 / 1.28 x the outlier-free k_pair).
+  EXPECT_LE(def.k_pair, 1.25 * free.k_pair);
+  EXPECT_LE(off.k_pair, 1.4 * free.k_pair);
+  EXPECT_LE(def16.k_pair, 1.25 * free16.k_pair);  // 1.15 measured
+  EXPECT_GT(off16.k_pair, 1.8 * def16.k_pair);    // 2.27 measured: the failure the cut removes
 }
 
 // The jets start from the PCA normal guesses, and a start far off is one the robust jet does not

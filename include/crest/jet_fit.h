@@ -254,20 +254,19 @@ struct JetParams {
   /// the quartic check alone helps there too (0.059 / 0.068 -> 0.048 / 0.059, 0.071 / 0.087 ->
   /// 0.049 / 0.057; ellipsoid 0.037 / 0.038 -> 0.036 / 0.030, 0.044 / 0.049 -> 0.040 / 0.039).
   /// 0.05: the threshold of the extremality post-pass (CurvatureParams::extremality_mode).
-  /// Not the default yet (opt-in: smoothing_neighbors 250, smoothing_order 2, smoothing_debias 1,
-  /// smoothing_sigma_floor 0.5): the 20k crest lines hold (tests/test_crest_lines_accuracy, noisy
-  /// P / R ellipsoid 0.956 / 0.966 -> 1.000 / 1.000, + 2 % outliers 0.962 / 0.965 -> 0.967 /
-  /// 0.992; Monge 0.920 / 0.817 -> 0.934 / 0.798, + outliers 0.882 / 0.849 -> 0.886 / 0.849), but
-  /// the README demo (data/part_scan.ply, a CAD-like scan) goes from 15 lines (12 / 3, length
-  /// 19.9) to 29 (21 / 8, 19.5): a ring of 250 reaches across its fillets and edges (a tighter
-  /// normal cut, 0.9 instead of 0.5, gave 22; without the de-biasing 35 / 21). It needs a
-  /// feature-aware ring first (smoothing_normal_limit and smoothing_feature_sigmas below: opt-in).
-  int smoothing_neighbors = 16;
+  /// The default since the ring selection (smoothing_shrink_sigmas below): the quadratic over
+  /// 250 with debias 1, gate 10 and sigma floor 0.5 (the opt-in of before; the mean over 16 is
+  /// smoothing_neighbors 16, smoothing_order 0, smoothing_debias 0, smoothing_sigma_floor 0).
+  /// Without the ring selection the README demo (data/part_scan.ply, a CAD-like scan) went from
+  /// 19 lines (15 / 4) to 43 (34 / 9): a ring of 250 reaches across its fillets and sharp edges
+  /// and breaks their lines into pieces (precision held: the pieces lie on the edges). With it:
+  /// 17 lines; see smoothing_shrink_sigmas for the figures.
+  int smoothing_neighbors = 250;
   double smoothing_noise_threshold = 0.05;
   /// Order of the smoothing's local regression in the tangent coordinates: 0 the weighted mean
-  /// (the default before 2; see above), 1 linear, 2 quadratic. Falls back to a lower order where
+  /// (the default before the ring selection; see above), 1 linear, 2 quadratic (the default). Falls back to a lower order where
   /// the ring cannot support it (a one-sided ring at a border, few valid neighbours).
-  int smoothing_order = 0;
+  int smoothing_order = 2;
   /// Tukey reweightings of the smoothing's regression (0 = plain weighted least squares) on the
   /// residuals of each neighbour's tensor against it, in units of that fit's sigma (scale 1.4826
   /// MAD). Not the default: with the outlier cut and the sigma floor below it gains nothing on the
@@ -276,12 +275,12 @@ struct JetParams {
   /// k_pair 0.110 -> 0.105).
   int smoothing_iterations = 0;
   /// In the smoothing's weights no fit's sigma counts as less than smoothing_sigma_floor x the
-  /// median over the ring (0 = off, the default: the mean over 16 has smoothing_outlier_cut; 0.5
-  /// with the quadratic over 250, which needs it): a fit that matched a burst of spikes exactly reads
+  /// median over the ring (0 = off; 0.5, the default, with the quadratic over 250, which needs
+  /// it; the mean over 16 did without, it has smoothing_outlier_cut): a fit that matched a burst of spikes exactly reads
   /// sigma ~ 1e-13 and took over every ring it was in (5k Monge, seed 2, 5 % bursts of 8, over
   /// 250: k_pair 1.06 without the floor, 0.110 with it; 0.097 without the outliers). The issue-3
   /// table moves by < 0.2 %.
-  double smoothing_sigma_floor = 0.0;
+  double smoothing_sigma_floor = 0.5;
   /// De-biasing of the quadratic smoothing (0 = off; 1 = the theory's factor): a quadratic
   /// height fit over a disc of radius r reads the shape operator plus r^2 / 16 times its
   /// (component-wise) Laplacian (the quartic terms of the height projected on the quadratic
@@ -299,7 +298,7 @@ struct JetParams {
   /// quadratic over 200 -> + debias 1 gate 10: 0.051 / 0.070 -> 0.051 / 0.071, 0.095 / 0.133 ->
   /// 0.087 / 0.118; 0.057 / 0.055 -> 0.050 / 0.056, 0.083 / 0.119 -> 0.074 / 0.111; over 250:
   /// 0.043 / 0.065, 0.092 / 0.120; 0.047 / 0.051, 0.079 / 0.116.
-  double smoothing_debias = 0.0;
+  double smoothing_debias = 1.0;
   double smoothing_debias_gate = 10.0;
   /// The smoothing leaves out neighbours whose k_max or k_min is more than smoothing_outlier_cut
   /// x 1.4826 MAD from the median over the smoothed neighbourhood (0 = off): the weights trust
@@ -373,13 +372,25 @@ struct JetParams {
   /// | 3                                | 0.043 / 0.067 | 0.077 / 0.121 | same          | same          | 20 (15 / 5) |
   /// | 2.5 (the default)                | 0.043 / 0.067 | 0.077 / 0.122 | same          | same          | 18 (15 / 3): P 0.998 / 1.000, R 0.977 / 0.985 |
   /// | 2                                | 0.044 / 0.067 | 0.077 / 0.123 | same          | 0.033 / 0.065 | 19 (15 / 4) |
-  /// (the default mean over 16: 19 lines, 15 / 4, P 0.999 / 0.998, R 0.945 / 0.983.) Dropped: a
+  /// (the default mean over 16: 19 lines, 15 / 4, P 0.999 / 0.998, R 0.945 / 0.983.) The rows
+  /// above use smoothing_shrink_min 16; there the 20k noisy ellipsoid + 2 % outliers
+  /// (tests/test_crest_lines_accuracy) lost precision, P / R 0.855 / 0.989, 7 lines (without the
+  /// selection 0.832 / 0.989; the mean over 16: 0.962 / 0.965): the reference over 16 is noisy.
+  /// smoothing_shrink_min 24 (the default) / 32: P 0.973 / 0.989, 2 lines, both; table within
+  /// 0.0005 of the opt-in (ellipsoid 0.0424 / 0.0666, Monge 0.0776 / 0.1215, sphere and torus
+  /// the same); part_scan 17 (13 / 4, length 20.56: P 1.000 / 0.996, R 0.986 / 0.985) / 24
+  /// lines. At 32 with 2 sigmas: part_scan 17 but the ellipsoid + outliers P 0.839 (this
+  /// precision is sensitive: read it as a margin of one setting). The other 20k crest lines,
+  /// mean over 16 -> the default: noisy ellipsoid P / R 0.956 / 0.966 -> 1.000 / 0.994, Monge
+  /// 0.920 / 0.817 -> 0.985 / 0.849, + 2 % outliers 0.881 / 0.849 -> 0.981 / 0.877. Cost: 20k
+  /// noisy ellipsoid, crest curvature, 1 thread, CPU 5.2 -> 6.3 s (two runs each, load ~12).
+  /// Dropped: a
   /// per-row test (shrink while more than a fraction f of the ring's rows, spatially weighted,
   /// lie more than c of their own sigma off the regression): f 0.1, c 3: ellipsoid 0.059 /
   /// 0.073, Monge 0.071 / 0.118, part_scan 18; f 0.2 c 3: 0.053 / 0.070, 27 lines; f 0.1 c 4:
   /// 0.053 / 0.069, 23; f 0.2 c 4: 0.045 / 0.067, 28 (the ellipsoid's tips fail it).
   double smoothing_shrink_sigmas = 2.5;
-  int smoothing_shrink_min = 16;
+  int smoothing_shrink_min = 24;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 
