@@ -12,10 +12,12 @@
 //   sphere, cylinder, torus clean: k <= 0.005, rms |e| <= 0.02 / R^2            -- met with R the
 //     smallest curvature radius (torus: tube radius 0.4, bar 0.125; 0.069 measured);
 //   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- NOT met for k
-//     (defaults: ellipsoid 0.061 / 0.085, Monge 0.093 / 0.140, with the quartic check and the
-//     shape-operator smoothing of JetParams::quartic_neighbors / smoothing_neighbors; 0.068 /
-//     0.099 and 0.130 / 0.184 without; CGAL's best hand-picked setting per case: k 0.09-0.15,
-//     |e| 0.5); |e| see below. The assertions pin what we reach;
+//     but on the ellipsoid k_max (defaults: ellipsoid 0.042 / 0.067, Monge 0.078 / 0.122, with
+//     the quartic check and the quadratic shape-operator smoothing with its ring selection,
+//     JetParams::quartic_neighbors / smoothing_neighbors / smoothing_shrink_sigmas; 0.061 /
+//     0.085 and 0.093 / 0.140 with the mean over 16 before, 0.068 / 0.099 and 0.130 / 0.184
+//     without either; CGAL's best hand-picked setting per case: k 0.09-0.15, |e| 0.5); |e| see
+//     below. The assertions pin what we reach;
 //   robust vs plain least squares on k: 2x asked, 1.09x / 1.10x reached -- NOT met, and not
 //     reachable with these clouds: the outliers are uniform in the bounding box, so few fall in
 //     a neighbourhood (the adjacent-normal filter drops most of those), and the robust fit's k is
@@ -172,7 +174,7 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf(
-        "NOTE issue 3 bars not met: noisy k <= 0.05 (both surfaces), Monge |e_max| <= 0.4, robust >= 2x plain "
+        "NOTE issue 3 bars not met: noisy k <= 0.05 (ellipsoid k_min, Monge), Monge |e_max| <= 0.4, robust >= 2x plain "
         "least squares (2 %% box outliers; see test_jet_robustness)\n");
 }
 
@@ -190,7 +192,9 @@ crest::CurvatureParams quadraticSmoothingOptIn() {
 
 TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
   // JetParams::smoothing_order 2 over 250 neighbours with the Laplacian de-biasing and the sigma
-  // floor (opt-in; the default keeps the mean over 16, see JetParams::smoothing_neighbors for why).
+  // floor, without the ring selection (JetParams::smoothing_shrink_sigmas 0): the default since
+  // adds the selection, which keeps this table within 0.0005 and the README demo at 17 lines
+  // instead of 43.
   // Measured (seed 7, 0.2 x spacing + 2 % box outliers), k_max / k_min, |e_max| / |e_min|:
   // ellipsoid 0.0427 / 0.0665, 0.297 / 0.372 (default 0.0615 / 0.0852, 0.293 / 0.383); Monge
   // 0.0775 / 0.1212, 0.553 / 0.383 (0.0928 / 0.1398, 0.587 / 0.397); sphere 0.033 / 0.040,
@@ -201,7 +205,7 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
   expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 0.0, 0.0}, {"monge", 0.085, 0.133, 0.52, 0.33, 0.0, 0.0}},
                     cp, "(quadratic smoothing)", nullptr);
   if (!::testing::Test::HasFailure())
-    std::printf("NOTE issue 3 noisy k bar 0.05 with the opt-in quadratic smoothing: met on the ellipsoid k_max only; "
+    std::printf("NOTE issue 3 noisy k bar 0.05 with the quadratic smoothing without its ring selection: met on the ellipsoid k_max only; "
                 "ellipsoid k_min, Monge k_max / k_min not met\n");
 }
 
