@@ -545,6 +545,9 @@ void biasCorrect(PointFitter& f, CurvatureField& out, int i, const int na[2], in
 
 // Minimal rotation taking unit a onto unit b (identity if they are nearly opposite; such
 // neighbours are skipped by the caller).
+// Frobenius norm of a symmetric tangent tensor given as (s_uu, s_uv, s_vv): s_uv counts twice.
+double tangentTensorNorm(double suu, double suv, double svv) { return std::sqrt(suu * suu + 2.0 * suv * suv + svv * svv); }
+
 Eigen::Matrix3d rotationOnto(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const Eigen::Vector3d v = a.cross(b);
   const double c = a.dot(b);
@@ -772,7 +775,7 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
         // Frobenius norm of a row's tensor residual against the regression C (s_uv counts twice).
         auto tensorResidual = [&](const Row& row) {
           const Eigen::Vector3d e = row.val - C.transpose() * row.q;
-          return std::sqrt(e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2]);
+          return tangentTensorNorm(e[0], e[1], e[2]);
         };
         // JetParams::smoothing_feature_sigmas: neighbours whose tensor lies far from the
         // regression's prediction at their position, in units of their own fit's sigma, are
@@ -852,9 +855,8 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           level_order = prm.smoothing_order;
           continue;
         }
-        const Eigen::Matrix2d dS = S2 - Sref;  // Frobenius norm, s_uv counted twice
-        if (std::sqrt(dS(0, 0) * dS(0, 0) + 2.0 * dS(0, 1) * dS(0, 1) + dS(1, 1) * dS(1, 1)) <=
-            prm.smoothing_shrink_sigmas * sref) {
+        const Eigen::Matrix2d dS = S2 - Sref;
+        if (tangentTensorNorm(dS(0, 0), dS(0, 1), dS(1, 1)) <= prm.smoothing_shrink_sigmas * sref) {
           done = true;
           break;
         }
