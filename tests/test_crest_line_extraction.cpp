@@ -226,7 +226,9 @@ TEST(CrestLineExtraction, PclPathMatchesTheCoreOnANoisyCloud) {
   crest::SampleParams sp;
   sp.count = 8000;
   sp.seed = 11;
-  sp.noise = 0.2;
+  // 0.5 x spacing: at 0.2 / 0.3 the quadratic smoothing's field keeps no line even without
+  // sigma_k (0.000 measured), so the filter's use of sigma_k would go unchecked.
+  sp.noise = 0.5;
   const crest::SurfaceSamples s = crest::sampleSurface(*crest::makeSurface("cylinder"), sp);
   auto cloud = crest_test::toPcl(s.points);
 
@@ -268,20 +270,20 @@ TEST(CrestLineExtraction, PclPathMatchesTheCoreOnANoisyCloud) {
   crest::CrestLines without;
   ex.compute(without);
   const double before = core_lines.report.length_before;
-  std::printf("noisy cylinder 8k: unfiltered length %.3f; core keeps %d lines (%.3f), PCL path %d (%.3f), "
+  std::printf("noisy cylinder 8k (0.5 x spacing): unfiltered length %.3f; core keeps %d lines (%.3f), PCL path %d (%.3f), "
               "without sigma_k %d (%.3f); noise_k %.4f / %.4f / %.4f\n",
               before, core_lines.size(), core_lines.totalLength(), lines.size(), lines.totalLength(), without.size(),
               without.totalLength(), core_lines.report.noise_k, lines.report.noise_k, without.report.noise_k);
-  // 17.6 with the mean over 16 (33.5 with the jets' own e); 13.4 with the quadratic smoothing over
-  // 250 (JetParams::smoothing_shrink_sigmas, the default since), asserted at - ~10 %.
-  ASSERT_GT(before, 12.0);
+  // 8.95 measured with the quadratic smoothing over 250 (JetParams::smoothing_shrink_sigmas),
+  // asserted at - ~10 %.
+  ASSERT_GT(before, 8.0);
   EXPECT_EQ(lines.report.length_before, before);
   EXPECT_EQ(lines.report.noise_k, core_lines.report.noise_k);
   expectSameLines(lines, core_lines);
   EXPECT_LT(lines.totalLength(), 0.02 * before);    // issue 5's bar for Dupin cyclides
-  // What the point type without sigma_k gave with the mean over 16 (> 0.02 x before); the
-  // quadratic smoothing's field keeps no line here even without sigma_k (0.000 measured).
-  EXPECT_GE(without.totalLength(), lines.totalLength());
+  // Without sigma_k the filter reads the noise from k alone and keeps spurious lines: 3 lines,
+  // 1.18 long (0.13 x before) measured; with it none.
+  EXPECT_GT(without.totalLength(), 0.05 * before);
 }
 
 }  // namespace
