@@ -91,6 +91,9 @@ void JetParams::validate() const {
   if (quartic_neighbors < 0) throw std::invalid_argument("JetParams.quartic_neighbors must be >= 0");
   if (!(quartic_gate >= 0.0)) throw std::invalid_argument("JetParams.quartic_gate must be >= 0");
   if (!(quartic_consistency >= 0.0)) throw std::invalid_argument("JetParams.quartic_consistency must be >= 0");
+  if (!(quartic_debias_max >= 0.0)) throw std::invalid_argument("JetParams.quartic_debias_max must be >= 0");
+  if (!(quartic_debias_min >= 0.0)) throw std::invalid_argument("JetParams.quartic_debias_min must be >= 0");
+  if (!(quartic_debias_wrap >= 0.0)) throw std::invalid_argument("JetParams.quartic_debias_wrap must be >= 0");
   if (!(bias_kappa_radius >= 0.0)) throw std::invalid_argument("JetParams.bias_kappa_radius must be >= 0");
   if (!(bias_min_ratio >= 1.0)) throw std::invalid_argument("JetParams.bias_min_ratio must be >= 1");
   if (!(bias_sigma_factor >= 0.0)) throw std::invalid_argument("JetParams.bias_sigma_factor must be >= 0");
@@ -1138,9 +1141,19 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       biasCorrect(f, out, i, na, nq, t_max, t_min, params, pk);
     }
     const int replaced = prm.quartic_neighbors > 0 ? quarticCheck(f, out, i, K1, t_max, t_min, params) : 0;
+    // JetParams::quartic_debias_max / _min: where the quartic check replaced a component, the
+    // smoothing's de-biasing still reads that share of the refit's r^2 (none past
+    // quartic_debias_wrap: |k| r too large for the r^2 series).
     if (!fit_radius.empty())
-      for (int a = 0; a < 2; ++a)
-        fit_radius[2 * i + a] = replaced & (1 << a) ? 0.0f : static_cast<float>(f.ws.d.col(na[a] - 1).norm());
+      for (int a = 0; a < 2; ++a) {
+        const double r = f.ws.d.col(na[a] - 1).norm();
+        double share = 1.0;
+        if (replaced & (1 << a)) {
+          const double k = std::abs(a ? out.k_min[i] : out.k_max[i]);
+          share = k * r <= prm.quartic_debias_wrap ? (a ? prm.quartic_debias_min : prm.quartic_debias_max) : 0.0;
+        }
+        fit_radius[2 * i + a] = static_cast<float>(r * std::sqrt(share));
+      }
     // e along the stored directions from degree-3 fits on wider neighbourhoods: e_min (and
     // e_max if not directional) on the extremality_factor x K1 nearest, e_max on as many samples
     // in an ellipse elongated along t_max (JetParams::extremality_anisotropy).

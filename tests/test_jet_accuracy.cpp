@@ -169,8 +169,11 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   // smoothing_shrink_sigmas), re-pinned at measured + ~10 %: k ellipsoid 0.0424 / 0.0666, Monge
   // 0.0776 / 0.1215; |e| 0.240 / 0.295 and 0.470 / 0.299, max |e| 8.9 and 18.4; robust vs plain
   // LS on k 1.12x / 1.10x, on |e_max| 0.93x / 0.98x.
+  // With the de-biasing kept at the quartic check's replaced points (JetParams::
+  // quartic_debias_max / _min), Monge k re-pinned at measured + ~10 %: 0.0568 / 0.1108 (|e| 0.468
+  // / 0.277); ellipsoid 0.0411 / 0.0665, |e| 0.204 / 0.286 (limits kept).
   expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 1.0, 0.88, 9.8},
-                     {"monge", 0.085, 0.134, 0.52, 0.33, 1.0, 0.95, 20.3}},
+                     {"monge", 0.063, 0.122, 0.52, 0.33, 1.0, 0.95, 20.3}},
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf(
@@ -202,7 +205,9 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
   crest::CurvatureParams cp = quadraticSmoothingOptIn();
   // No plain least-squares comparison here (ls_ratio 0): the opt-in's ratio is not a bar.
   // (post: with the post-pass's fine ring |e| ellipsoid 0.240 / 0.294, Monge 0.470 / 0.298.)
-  expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 0.0, 0.0}, {"monge", 0.085, 0.133, 0.52, 0.33, 0.0, 0.0}},
+  // With JetParams::quartic_debias_max / _min (default since): Monge 0.0565 / 0.1107, re-pinned
+  // at measured + ~10 %; ellipsoid 0.0411 / 0.0665 (limits kept).
+  expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 0.0, 0.0}, {"monge", 0.063, 0.122, 0.52, 0.33, 0.0, 0.0}},
                     cp, "(quadratic smoothing)", nullptr);
   if (!::testing::Test::HasFailure())
     std::printf("NOTE issue 3 noisy k bar 0.05 with the quadratic smoothing without its ring selection: met on the ellipsoid k_max only; "

@@ -284,6 +284,14 @@ TEST(JetFit, ParamsValidate) {
   crest::JetParams p;
   p.degree = 5;
   EXPECT_THROW(p.validate(), std::invalid_argument);
+  for (double crest::JetParams::*f :
+       {&crest::JetParams::quartic_debias_max, &crest::JetParams::quartic_debias_min, &crest::JetParams::quartic_debias_wrap}) {
+    crest::JetParams q;
+    q.*f = -0.1;
+    EXPECT_THROW(q.validate(), std::invalid_argument);
+    q.*f = 0.0;  // 0: the behaviour before (no de-biasing where the quartic check replaced k)
+    EXPECT_NO_THROW(q.validate());
+  }
   EXPECT_EQ(crest::robustLossFromString("welsch"), crest::RobustLoss::Welsch);
   EXPECT_THROW(crest::robustLossFromString("l1"), std::invalid_argument);
 }

@@ -189,6 +189,26 @@ struct JetParams {
   int quartic_neighbors = 400;
   double quartic_gate = 2.0;
   double quartic_consistency = 1.5;
+  /// Where the quartic check replaced k_max (k_min), the share of the refit's r^2 that the
+  /// shape-operator smoothing's de-biasing (smoothing_debias) still reads for it (0 = none, the
+  /// behaviour before), unless |k| r > quartic_debias_wrap (r the refit's radius, k the quartic's:
+  /// the neighbourhood spans a large arc, as across part_scan's fillets, k ~ 25-38, where the r^2
+  /// series does not hold). The smoothed value at a point is a regression over ~250 neighbours'
+  /// fits, most of them quadratic refits carrying their r^2 / 16 x Laplacian bias whatever the
+  /// centre's own fit was, so dropping the correction at the replaced points left that bias in
+  /// (they carried 71 % of the noisy Monge's k_max error). Measured (5k, 0.2 x spacing + 2 % box
+  /// outliers, k_max / k_min, mean of seeds 7, 1, 2; shares 0 / 0 -> 1 / 0.5, wrap 1.5): Monge
+  /// 0.0832 / 0.1188 -> 0.0624 / 0.1068, ellipsoid 0.0442 / 0.0611 -> 0.0433 / 0.0615, sphere
+  /// 0.0317 / 0.0384 -> 0.0317 / 0.0384, torus 0.0345 / 0.0666 -> 0.0347 / 0.0666. k_max share: 1 the best of 0.75,
+  /// 1, 1.5 (Monge k_max 0.0644, 0.0624, 0.0663); k_min: 0.5 the best of 0, 0.25, 0.5, 1 (Monge
+  /// k_min 0.1188, 0.1113, 0.1068, 0.1065; ellipsoid 0.0611, 0.0612, 0.0615, 0.0626). Without the
+  /// wrap limit the README demo (data/part_scan.ply) went from 17 lines to 18; with 1.5 (or 2) it
+  /// gives 16 (ridges within 0.02: P 1.000 / R 0.986 -> 0.999 / 0.971), 1 cost the ellipsoid's
+  /// k_max 0.0011. Only on smoothed clouds (noise ratio above smoothing_noise_threshold): clean
+  /// and low-noise clouds keep their bits.
+  double quartic_debias_max = 1.0;
+  double quartic_debias_min = 0.5;
+  double quartic_debias_wrap = 1.5;
   /// curvature_scale: bias correction of the refits' k (0 = off), on clouds whose noise ratio
   /// (that of noisy_scale Auto, ~ sigma / spacing) is at most bias_noise_threshold, where the
   /// refits' k errors are mostly bias (the complement of the smoothing below). The quadratic
