@@ -98,13 +98,6 @@ void JetParams::validate() const {
   if (smoothing_neighbors < 0) throw std::invalid_argument("JetParams.smoothing_neighbors must be >= 0");
   if (smoothing_order < 0 || smoothing_order > 2) throw std::invalid_argument("JetParams.smoothing_order must be 0, 1 or 2");
   if (!(smoothing_sigma_floor >= 0.0)) throw std::invalid_argument("JetParams.smoothing_sigma_floor must be >= 0");
-  if (smoothing_iterations < 0) throw std::invalid_argument("JetParams.smoothing_iterations must be >= 0");
-  if (!(smoothing_normal_limit >= 0.0)) throw std::invalid_argument("JetParams.smoothing_normal_limit must be >= 0");
-  if (!(smoothing_feature_sigmas >= 0.0))
-    throw std::invalid_argument("JetParams.smoothing_feature_sigmas must be >= 0");
-  if (smoothing_feature_inner < 3) throw std::invalid_argument("JetParams.smoothing_feature_inner must be >= 3");
-  if (smoothing_feature_iterations < 1)
-    throw std::invalid_argument("JetParams.smoothing_feature_iterations must be >= 1");
   if (!(smoothing_shrink_sigmas >= 0.0)) throw std::invalid_argument("JetParams.smoothing_shrink_sigmas must be >= 0");
   if (smoothing_shrink_min < 1) throw std::invalid_argument("JetParams.smoothing_shrink_min must be >= 1");
   if (!(smoothing_debias >= 0.0)) throw std::invalid_argument("JetParams.smoothing_debias must be >= 0");
@@ -574,23 +567,19 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
   const Eigen::VectorXf sig_max = field.sigma_k_max, sig_min = field.sigma_k_min;
   std::vector<char> ok(n);
   for (int i = 0; i < n; ++i) ok[i] = field.valid(i);
-  // The normal cut (cos of smoothing_normal_limit; -1 = off: the 60-degree filter alone).
-  const double normal_cos = prm.smoothing_normal_limit > 0.0 ? std::cos(prm.smoothing_normal_limit) : -1.0;
   const int nt = detail::resolveThreads(threads);
 #pragma omp parallel num_threads(nt)
   {
     RingGatherer gather(n);
     std::vector<int> use;
-    std::vector<double> v0, v1, dev, res;
+    std::vector<double> v0, v1, dev;
     struct Row {
       Eigen::Matrix<double, 6, 1> q;
       Eigen::Vector3d val;
-      double w, s, rw, g;
+      double w, s, g;
     };
     std::vector<Row, Eigen::aligned_allocator<Row>> rows;
-    std::vector<unsigned> stamp(normal_cos > -1.0 ? n : 0, 0u);
-    unsigned gen = 0;
-    std::vector<int> frontier, next, level_use;
+    std::vector<int> level_use;
 #pragma omp for schedule(dynamic, 64)
     for (int i = 0; i < n; ++i) {
       if (!ok[i] || (subset && !(*subset)[i])) continue;
@@ -606,47 +595,9 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       // spikes) would take the mean over; neighbours whose k_max or k_min lies more than cut x
       // 1.4826 MAD from the neighbourhood's median are left out.
       use.clear();
-      if (normal_cos > -1.0) {
-        // JetParams::smoothing_normal_limit: breadth-first from i through the graph edges among
-        // the gathered ring, not through samples whose normal turns by more than the limit (a
-        // sharp edge or the far side of a fillet), so what lies beyond is not reached either.
-        if (++gen == 0) {
-          std::fill(stamp.begin(), stamp.end(), 0u);
-          gen = 1;
-        }
-        const unsigned in_ring = gen;
-        if (++gen == 0) {  // (never with 2^32 points visited twice per point; kept for safety)
-          std::fill(stamp.begin(), stamp.end(), 0u);
-          gen = 2;
-        }
-        for (const int j : nb) stamp[j] = in_ring;
-        const unsigned seen = gen;
-        stamp[i] = seen;
-        frontier.assign(1, i);
-        if (ok[i]) use.push_back(i);
-        while (!frontier.empty()) {
-          next.clear();
-          for (const int v : frontier)
-            for (const int* jp = graph.begin(v); jp != graph.end(v); ++jp) {
-              const int j = *jp;
-              if (stamp[j] != in_ring) continue;  // outside the ring, or seen
-              stamp[j] = seen;
-              if (!ok[j] || !(normal.col(j).cast<double>().dot(np) >= normal_cos)) continue;
-              next.push_back(j);
-            }
-          for (const int j : next) use.push_back(j);
-          frontier.swap(next);
-        }
-        // Distance order again (the regression's inner ring reads the nearest first).
-        std::sort(use.begin() + (ok[i] ? 1 : 0), use.end(), [&](int a, int b) {
-          const float da = (pts.col(a) - pts.col(i)).squaredNorm(), db = (pts.col(b) - pts.col(i)).squaredNorm();
-          return da != db ? da < db : a < b;
-        });
-      } else {
-        for (int t = -1; t < m; ++t) {
-          const int j = t < 0 ? i : nb[t];
-          if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
-        }
+      for (int t = -1; t < m; ++t) {
+        const int j = t < 0 ? i : nb[t];
+        if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
       }
       // JetParams::smoothing_shrink_sigmas (Lepski-style ring selection): the estimate over the
       // nearest smoothing_shrink_min at order 0 (the mean, biased little over so few) is the
@@ -720,7 +671,6 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           const double x = d.dot(u) / h, y = d.dot(v) / h;
           row.q << 1.0, x, y, x * x, x * y, y * y;
           row.val = Eigen::Vector3d(u.dot(Sq * u), u.dot(Sq * v), v.dot(Sq * v));
-          row.rw = 1.0;
           rows.push_back(row);
         }
         const int cnt = static_cast<int>(rows.size());
@@ -745,7 +695,7 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
         Eigen::Matrix<double, 6, 6> N;
         Eigen::Matrix<double, 6, 3> R, C;
         int order = 0;
-        // Weighted least squares over the first `count` rows (weights w x rw) at the highest order
+        // Weighted least squares over the first `count` rows (weights w) at the highest order
         // up to max_order the rows support (a one-sided ring at a border, few valid neighbours:
         // lower orders where the normal matrix is near singular). False if no weight is left.
         auto solve = [&](int count, int max_order) {
@@ -753,7 +703,7 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           R.setZero();
           for (int q = 0; q < count; ++q) {
             const Row& row = rows[q];
-            const double w = row.w * row.rw;
+            const double w = row.w;
             N.noalias() += w * row.q * row.q.transpose();
             R.noalias() += w * row.q * row.val.transpose();
           }
@@ -772,45 +722,7 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           if (order < 0) C.row(0) = R.row(0) / N(0, 0);
           return true;
         };
-        // Frobenius norm of a row's tensor residual against the regression C (s_uv counts twice).
-        auto tensorResidual = [&](const Row& row) {
-          const Eigen::Vector3d e = row.val - C.transpose() * row.q;
-          return tangentTensorNorm(e[0], e[1], e[2]);
-        };
-        // JetParams::smoothing_feature_sigmas: neighbours whose tensor lies far from the
-        // regression's prediction at their position, in units of their own fit's sigma, are
-        // weighted down (Tukey): across a fillet or a sharp edge the ring holds a second k
-        // population. The first prediction is a linear regression over the nearest
-        // smoothing_feature_inner (the centre's side of a feature dominates there); then the
-        // full regression is reweighted against itself smoothing_feature_iterations times.
-        if (prm.smoothing_feature_sigmas > 0.0 && cnt > prm.smoothing_feature_inner) {
-          const double c = prm.smoothing_feature_sigmas;
-          auto reweight = [&]() {
-            for (Row& row : rows)
-              if (row.s > 0.0) row.rw = detail::robustWeight(RobustLoss::Tukey, tensorResidual(row) / (c * row.s));
-          };
-          if (solve(prm.smoothing_feature_inner, std::min(level_order, 1))) {
-            reweight();
-            for (int it = 1; it < prm.smoothing_feature_iterations; ++it) {
-              if (!solve(cnt, level_order)) break;
-              reweight();
-            }
-          }
-        }
-        // JetParams::smoothing_iterations: Tukey reweighting on the residuals against the
-        // regression (in units of each fit's sigma, scale 1.4826 MAD): a ring of 250 holds wild
-        // fits the median cut keeps where k itself varies (a burst of spikes next to a bump).
-        for (int it = 0;; ++it) {
-          if (!solve(cnt, level_order)) break;
-          if (it >= prm.smoothing_iterations) break;
-          res.resize(cnt);
-          for (int q = 0; q < cnt; ++q) res[q] = rows[q].s > 0.0 ? tensorResidual(rows[q]) / rows[q].s : 0.0;
-          dev.assign(res.begin(), res.end());
-          std::nth_element(dev.begin(), dev.begin() + cnt / 2, dev.end());
-          const double scale = 1.4826 * dev[cnt / 2] * 4.685;
-          if (!(scale > 0.0)) break;
-          for (int q = 0; q < cnt; ++q) rows[q].rw = detail::robustWeight(RobustLoss::Tukey, res[q] / scale);
-        }
+        if (!solve(cnt, level_order)) break;
         if (!(N(0, 0) > 0.0)) break;
         S2 << C(0, 0), C(0, 1), C(0, 1), C(0, 2);
         if (order == 2 && prm.smoothing_debias > 0.0 && fit_radius) {

@@ -209,34 +209,6 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
                 "ellipsoid k_min, Monge k_max / k_min not met\n");
 }
 
-TEST_F(JetAccuracy, NoisyFeatureAwareQuadraticSmoothingOptIn) {
-  // The opt-in quadratic smoothing above with the feature-aware ring (JetParams::
-  // smoothing_normal_limit 0.4, smoothing_feature_sigmas 4): the ring stops at normals turned by
-  // more than 0.4 rad and neighbours far from the regression in their fits' sigma are weighted
-  // down. On smooth surfaces it gives back part of the quadratic's gain. Measured (seed 7),
-  // k_max / k_min: ellipsoid 0.0568 / 0.0751, Monge 0.0810 / 0.1310, sphere 0.0375 / 0.0458,
-  // torus 0.0551 / 0.0699; |e_max| / |e_min| ellipsoid 0.252 / 0.374, Monge 0.573 / 0.392.
-  // Asserted at measured + ~10 %; and 1 and 2 threads give the same bits.
-  crest::CurvatureParams cp = quadraticSmoothingOptIn();
-  cp.jet.smoothing_normal_limit = 0.4;
-  cp.jet.smoothing_feature_sigmas = 4.0;
-  // (post: with the post-pass's fine ring |e| ellipsoid 0.205 / 0.305, Monge 0.502 / 0.293.)
-  expectNoisyWithin({{"ellipsoid", 0.063, 0.083, 0.23, 0.335, 0.0, 0.0}, {"monge", 0.089, 0.144, 0.55, 0.325, 0.0, 0.0}},
-                    cp, "(feature-aware)", nullptr);
-  const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.02, 2000, 3);
-  crest::CurvatureInput in;
-  in.points = &s.points;
-  cp.threads = cp.normals.threads = 1;
-  const crest::CurvatureField one = crest::computeCurvature(in, cp).field;
-  cp.threads = cp.normals.threads = 2;
-  const crest::CurvatureField two = crest::computeCurvature(in, cp).field;
-  int same = 0;
-  for (int i = 0; i < one.size(); ++i)
-    same += (one.k_max[i] == two.k_max[i] || (std::isnan(one.k_max[i]) && std::isnan(two.k_max[i]))) &&
-            (one.k_min[i] == two.k_min[i] || (std::isnan(one.k_min[i]) && std::isnan(two.k_min[i])));
-  EXPECT_EQ(same, one.size()) << "1 vs 2 threads";
-}
-
 TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
   // noisy_scale = Noise (the default before Auto): K from the noise level alone. Robust vs plain
   // least squares measured 1.29x (ellipsoid), 1.02x (Monge).

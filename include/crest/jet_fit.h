@@ -267,13 +267,6 @@ struct JetParams {
   /// (the default before the ring selection; see above), 1 linear, 2 quadratic (the default). Falls back to a lower order where
   /// the ring cannot support it (a one-sided ring at a border, few valid neighbours).
   int smoothing_order = 2;
-  /// Tukey reweightings of the smoothing's regression (0 = plain weighted least squares) on the
-  /// residuals of each neighbour's tensor against it, in units of that fit's sigma (scale 1.4826
-  /// MAD). Not the default: with the outlier cut and the sigma floor below it gains nothing on the
-  /// issue-3 clouds (2 iterations: ellipsoid 0.043 / 0.067 -> 0.044 / 0.066, Monge 0.077 / 0.121
-  /// -> 0.078 / 0.121, torus k_max 0.032 -> 0.034) and little on 5 % spike bursts (Monge, seed 2,
-  /// k_pair 0.110 -> 0.105).
-  int smoothing_iterations = 0;
   /// In the smoothing's weights no fit's sigma counts as less than smoothing_sigma_floor x the
   /// median over the ring (0 = off; 0.5, the default, with the quadratic over 250, which needs
   /// it; the mean over 16 did without, it has smoothing_outlier_cut): a fit that matched a burst of spikes exactly reads
@@ -305,56 +298,6 @@ struct JetParams {
   /// each fit's own sigma, and a fit that latched onto a burst of spikes can be wild with a
   /// small sigma (tests/test_jet_robustness).
   double smoothing_outlier_cut = 12.0;
-  /// Feature-aware smoothing ring (opt-in, 0 = off; default off, so the default output is bit
-  /// for bit that of before). smoothing_normal_limit (radians): the ring is walked breadth-first
-  /// through the graph edges among its gathered samples, from the point, and not through samples
-  /// whose normal turns from the point's by more than this (a sharp edge, the far side of a
-  /// fillet: what lies beyond is not reached either). smoothing_feature_sigmas: Tukey weights on
-  /// each neighbour's tensor residual against the regression, in units of that fit's own sigma
-  /// (c of the biweight); the first prediction is a linear regression over the
-  /// smoothing_feature_inner nearest (the centre's side of a feature dominates there), then
-  /// smoothing_feature_iterations - 1 reweightings against the full regression. Measured with
-  /// the opt-in quadratic over 250 (above) on data/part_scan.ply (60k, noise 0.15 x spacing; its
-  /// fillets read k ~ 25-38 with sigma_k ~ 2.4, the faces sigma_k ~ 0.05), first with plain PCA
-  /// normal starts (NormalParams::robust off; the default smoothing gives 15 lines, 12 / 3, the
-  /// quadratic opt-in 29, 21 / 8), and on the issue-3 table (5k, 0.2 x spacing + 2 % outliers,
-  /// k_max / k_min):
-  /// | normal limit, sigmas        | part_scan | ellipsoid     | Monge         | sphere        | torus         |
-  /// | off, off (quadratic opt-in) | 29        | 0.043 / 0.067 | 0.078 / 0.121 | 0.033 / 0.040 | 0.032 / 0.064 |
-  /// | off, 4                      | 32        | 0.055 / 0.071 | 0.081 / 0.131 |               | 0.039 / 0.064 |
-  /// | off, 8                      |           | 0.052 / 0.067 | 0.080 / 0.123 |               | 0.034 / 0.064 |
-  /// | 0.6, off                    | 32        |               |               |               |               |
-  /// | 0.4, off                    | 20        | 0.061 / 0.073 | 0.086 / 0.118 |               | 0.056 / 0.066 |
-  /// | 0.6, 4                      | 22        | 0.053 / 0.071 | 0.081 / 0.131 | 0.033 / 0.041 | 0.048 / 0.068 |
-  /// | 0.4, 4 (tests/test_jet_accuracy) | 16 (13 / 3) | 0.057 / 0.075 | 0.081 / 0.131 | 0.037 / 0.046 | 0.055 / 0.070 |
-  /// | 0.3, 4                      | 15 (12 / 3) | 0.062 / 0.080 |             |               | 0.060 / 0.073 |
-  /// | 0.5, 4 (robust starts, c9ceb00) | 26 (20 / 6) | 0.054 / 0.072 |           |               | 0.051 / 0.069 |
-  /// (default, mean over 16: table 0.061 / 0.085, 0.093 / 0.140, 0.054 / 0.057, 0.052 / 0.091;
-  /// 3 iterations instead of 2 at 0.4 / 4: ellipsoid 0.057 / 0.075.) With the default robust
-  /// normal starts (after c9ceb00) part_scan reads 15 lines (11 / 4, length 19.73) with the
-  /// default smoothing and 14 (10 / 4, length 19.74) at 0.4 / 4: the same lines (vertices within
-  /// 2 spacings of a default line of the same type: 98.9 %, and of the default's within 2
-  /// spacings of these 98.7 %; rendered, the README picture's lines); at 0.5 / 4 already 26: the
-  /// margin is narrow. Dropped: a normal cut
-  /// against the normal the centre's own shape operator predicts (exact on a sphere; part_scan 73
-  /// lines at 0.2 rad, ellipsoid k_max 0.097 / 0.075 at 0.2 / 0.3), hard rejection instead of
-  /// Tukey with the full regression as the first prediction (c = 6: table within 0.003 of the
-  /// quadratic opt-in, but part_scan 26 with the 0.6 cut; c = 4 with 0.5: 35), and the noisy
-  /// rounded box (20k: its k errors, 0.31 / 0.50, are the refits' own blur across the fillet
-  /// seams; opt-in 0.34 / 0.50, 0.4 / 4 0.32 / 0.51). Not the default yet: on the 5k table the cut
-  /// ring gives back much of the quadratic's gain (the 250-ring spans ~0.5 of the ellipsoid, over
-  /// which the normals turn by more than 0.4 rad wherever k > 0.8, and most of the torus' tube),
-  /// and the 20k crest lines (tests/test_crest_lines_accuracy, noisy P / R; default -> quadratic
-  /// opt-in -> 0.4 / 4) gain less: ellipsoid 0.956 / 0.966 -> 1.000 / 1.000 -> 0.975 / 0.975,
-  /// + 2 % outliers 0.963 / 0.965 -> 0.965 / 0.992 -> 0.913 / 0.965 (5 lines kept instead of 1),
-  /// Monge 0.920 / 0.817 -> 0.934 / 0.798 -> 0.909 / 0.805, + outliers 0.900 / 0.849 -> 0.886 /
-  /// 0.849 -> 0.917 / 0.856. JetSigma's upper-bound premise and the robustness pins are not
-  /// measured with it. Cost: as the quadratic opt-in (5k noisy ellipsoid / Monge, one run: 2.20
-  /// / 1.92 s against 2.33 / 2.05 s; the cut ring has fewer rows).
-  double smoothing_normal_limit = 0.0;
-  double smoothing_feature_sigmas = 0.0;
-  int smoothing_feature_inner = 48;
-  int smoothing_feature_iterations = 2;
   /// Lepski-style ring selection of the quadratic smoothing (smoothing_order > 0; 0 = off): the
   /// mean over the nearest smoothing_shrink_min (order 0, the old default smoothing) is the
   /// reference; the regression over the full ring is kept where its centre tensor agrees with
@@ -388,7 +331,11 @@ struct JetParams {
   /// per-row test (shrink while more than a fraction f of the ring's rows, spatially weighted,
   /// lie more than c of their own sigma off the regression): f 0.1, c 3: ellipsoid 0.059 /
   /// 0.073, Monge 0.071 / 0.118, part_scan 18; f 0.2 c 3: 0.053 / 0.070, 27 lines; f 0.1 c 4:
-  /// 0.053 / 0.069, 23; f 0.2 c 4: 0.045 / 0.067, 28 (the ellipsoid's tips fail it).
+  /// 0.053 / 0.069, 23; f 0.2 c 4: 0.045 / 0.067, 28 (the ellipsoid's tips fail it). Removed
+  /// opt-ins this selection superseded: a feature-aware ring (breadth-first, cut at normals
+  /// turned > 0.4 rad, Tukey weights at 4 x the fits' sigma: part_scan 16 lines, but ellipsoid
+  /// 0.057 / 0.075, torus 0.055 / 0.070) and Tukey reweightings of the regression (2: the table
+  /// within 0.002, 5 % spike bursts Monge k_pair 0.110 -> 0.105).
   double smoothing_shrink_sigmas = 2.5;
   int smoothing_shrink_min = 24;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
