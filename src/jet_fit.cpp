@@ -96,10 +96,16 @@ void JetParams::validate() const {
   if (!(bias_sigma_factor >= 0.0)) throw std::invalid_argument("JetParams.bias_sigma_factor must be >= 0");
   if (!(bias_noise_threshold >= 0.0)) throw std::invalid_argument("JetParams.bias_noise_threshold must be >= 0");
   if (smoothing_neighbors < 0) throw std::invalid_argument("JetParams.smoothing_neighbors must be >= 0");
-  if (smoothing_order < 0 || smoothing_order > 2) throw std::invalid_argument("JetParams.smoothing_order must be 0, 1 or 2");
+  if (smoothing_order < 0 || smoothing_order > 3) throw std::invalid_argument("JetParams.smoothing_order must be 0, 1, 2 or 3");
   if (!(smoothing_sigma_floor >= 0.0)) throw std::invalid_argument("JetParams.smoothing_sigma_floor must be >= 0");
   if (!(smoothing_shrink_sigmas >= 0.0)) throw std::invalid_argument("JetParams.smoothing_shrink_sigmas must be >= 0");
   if (smoothing_shrink_min < 1) throw std::invalid_argument("JetParams.smoothing_shrink_min must be >= 1");
+  if (smoothing_wide_neighbors < 0) throw std::invalid_argument("JetParams.smoothing_wide_neighbors must be >= 0");
+  if (smoothing_wide_order < 0 || smoothing_wide_order > 3)
+    throw std::invalid_argument("JetParams.smoothing_wide_order must be 0, 1, 2 or 3");
+  if (!(smoothing_wide_sigmas >= 0.0)) throw std::invalid_argument("JetParams.smoothing_wide_sigmas must be >= 0");
+  if (!(smoothing_wide_step >= 0.0 && smoothing_wide_step <= 1.0))
+    throw std::invalid_argument("JetParams.smoothing_wide_step must be in [0, 1]");
   if (!(smoothing_debias >= 0.0)) throw std::invalid_argument("JetParams.smoothing_debias must be >= 0");
   if (!(smoothing_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.smoothing_outlier_cut must be >= 0");
   if (!(smoothing_noise_threshold >= 0.0))
@@ -561,6 +567,9 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
                           const std::vector<char>* subset) {
   const int n = field.size();
   const int M = prm.smoothing_neighbors;
+  // JetParams::smoothing_wide_neighbors: the ring gathered is the wider of the two.
+  const int Mw = prm.smoothing_shrink_sigmas > 0.0 && prm.smoothing_order > 0 ? prm.smoothing_wide_neighbors : 0;
+  const int MG = std::max(M, Mw);
   const double cut = prm.smoothing_outlier_cut;
   const Eigen::Matrix3Xf t_max = field.t_max, t_min = field.t_min, normal = field.normal;
   const Eigen::VectorXf k_max = field.k_max, k_min = field.k_min;
@@ -574,7 +583,7 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
     std::vector<int> use;
     std::vector<double> v0, v1, dev;
     struct Row {
-      Eigen::Matrix<double, 6, 1> q;
+      Eigen::Matrix<double, 10, 1> q;
       Eigen::Vector3d val;
       double w, s, g;
     };
@@ -584,9 +593,10 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
     for (int i = 0; i < n; ++i) {
       if (!ok[i] || (subset && !(*subset)[i])) continue;
       // The M nearest (graph rows, or rings of the graph: the same set for the subset marks).
-      const std::vector<int>& nb = gather.gather(pts, graph, i, M, 8);
+      const std::vector<int>& nb = gather.gather(pts, graph, i, MG, 8);
       const int m = static_cast<int>(nb.size());
       if (m <= 0) continue;
+      const int m_std = std::min(M, m);  // the top of the ring selection's levels
       const Eigen::Vector3d np = normal.col(i).cast<double>(), pi = pts.col(i).cast<double>();
       const double h2 = (pts.col(nb[m - 1]).cast<double>() - pi).squaredNorm();
       if (!(h2 > 0.0)) continue;
@@ -611,12 +621,15 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       u = (u - u.dot(np) * np).normalized();
       const Eigen::Vector3d v = np.cross(u);
       const bool shrinking = prm.smoothing_shrink_sigmas > 0.0 && prm.smoothing_order > 0 &&
-                             m > prm.smoothing_shrink_min;
-      int Lr = m, level_order = prm.smoothing_order;
-      Eigen::Matrix2d S2, Sref = Eigen::Matrix2d::Zero();
+                             m_std > prm.smoothing_shrink_min;
+      int Lr = m_std, level_order = prm.smoothing_order;
+      Eigen::Matrix2d S2, Sref = Eigen::Matrix2d::Zero(), Swide = Eigen::Matrix2d::Zero(), Ssel = Eigen::Matrix2d::Zero();
       double sref = 0.0;
       bool done = false;
       bool reference = shrinking;  // the first pass computes the reference
+      // JetParams::smoothing_wide_neighbors: after the reference, the wide ring's regression (its
+      // ring selection test as for the levels); then the levels from m_std down as before.
+      bool wide = shrinking && Mw > M && m > m_std, wide_pass = false, stepping = false;
       if (reference) {
         Lr = prm.smoothing_shrink_min;
         level_order = 0;
@@ -669,12 +682,18 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           row.s = s2 > 0.0 && std::isfinite(s2) ? std::sqrt(s2) : 0.0;
           if (row.s > 0.0) row.w /= s2;
           const double x = d.dot(u) / h, y = d.dot(v) / h;
-          row.q << 1.0, x, y, x * x, x * y, y * y;
+          row.q << 1.0, x, y, x * x, x * y, y * y, x * x * x, x * x * y, x * y * y, y * y * y;
           row.val = Eigen::Vector3d(u.dot(Sq * u), u.dot(Sq * v), v.dot(Sq * v));
           rows.push_back(row);
         }
         const int cnt = static_cast<int>(rows.size());
-        if (cnt == 0) break;
+        if (cnt == 0) {
+          if (stepping) {  // no level below: the selected level whole
+            S2 = Ssel;
+            done = true;
+          }
+          break;
+        }
         // No fit weighs more than 1 / smoothing_sigma_floor^2 times one of the ring's median sigma:
         // a fit that matched a burst of spikes exactly reads sigma ~ 1e-13 and would take over
         // any ring it is in (5k Monge, seed 2, 5 % bursts of 8: k_pair 1.06 over 250 without this).
@@ -692,8 +711,9 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
               }
           }
         }
-        Eigen::Matrix<double, 6, 6> N;
-        Eigen::Matrix<double, 6, 3> R, C;
+        Eigen::Matrix<double, 10, 10> N;
+        Eigen::Matrix<double, 10, 3> R, C;
+        const int nq = level_order >= 3 ? 10 : 6;
         int order = 0;
         // Weighted least squares over the first `count` rows (weights w) at the highest order
         // up to max_order the rows support (a one-sided ring at a border, few valid neighbours:
@@ -704,14 +724,19 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           for (int q = 0; q < count; ++q) {
             const Row& row = rows[q];
             const double w = row.w;
-            N.noalias() += w * row.q * row.q.transpose();
-            R.noalias() += w * row.q * row.val.transpose();
+            if (nq == 6) {
+              N.topLeftCorner<6, 6>().noalias() += w * row.q.head<6>() * row.q.head<6>().transpose();
+              R.topRows<6>().noalias() += w * row.q.head<6>() * row.val.transpose();
+            } else {
+              N.noalias() += w * row.q * row.q.transpose();
+              R.noalias() += w * row.q * row.val.transpose();
+            }
           }
           if (!(N(0, 0) > 0.0)) return false;
           C.setZero();
-          order = std::min(max_order, 2);
+          order = std::min(max_order, 3);
           for (; order >= 0; --order) {
-            const int nc = order == 0 ? 1 : order == 1 ? 3 : 6;
+            const int nc = order == 0 ? 1 : order == 1 ? 3 : order == 2 ? 6 : 10;
             if (count < 2 * nc) continue;
             const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
             const Eigen::LDLT<Eigen::MatrixXd> ldlt(Nn);
@@ -722,10 +747,15 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           if (order < 0) C.row(0) = R.row(0) / N(0, 0);
           return true;
         };
-        if (!solve(cnt, level_order)) break;
-        if (!(N(0, 0) > 0.0)) break;
+        if (!solve(cnt, level_order)) {
+          if (stepping) {
+            S2 = Ssel;
+            done = true;
+          }
+          break;
+        }
         S2 << C(0, 0), C(0, 1), C(0, 1), C(0, 2);
-        if (order == 2 && prm.smoothing_debias > 0.0 && fit_radius) {
+        if (order >= 2 && prm.smoothing_debias > 0.0 && fit_radius) {
           // A quadratic height fit over a disc of radius r reads the shape operator plus
           // r^2 / 16 times its Laplacian (the quartic terms of the height projected on the
           // quadratic ones); the regression's second-order terms estimate that Laplacian.
@@ -735,9 +765,17 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
             // fits' errors were independent with the variances the weights assume (they are
             // correlated: the gate absorbs that factor), so a Laplacian that is noise (the sphere's)
             // corrects little.
-            Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
-            a[3] = a[5] = 2.0 / h2L;
-            const double var = a.dot(N.ldlt().solve(a));
+            double var;
+            if (order == 2) {
+              Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
+              a[3] = a[5] = 2.0 / h2L;
+              const Eigen::Matrix<double, 6, 6> N6 = N.topLeftCorner<6, 6>();
+              var = a.dot(N6.ldlt().solve(a));
+            } else {  // the cubic terms are in the normal matrix
+              Eigen::Matrix<double, 10, 1> a = Eigen::Matrix<double, 10, 1>::Zero();
+              a[3] = a[5] = 2.0 / h2L;
+              var = a.dot(N.ldlt().solve(a));
+            }
             const double g2 = prm.smoothing_debias_gate * prm.smoothing_debias_gate * std::max(var, 0.0);
             for (int c = 0; c < 3; ++c) lap[c] *= lap[c] * lap[c] / (lap[c] * lap[c] + g2 + 1e-300);
           }
@@ -748,7 +786,19 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           S2(0, 1) -= 0.5 * (f1 + f2) * lap[1];
           S2(1, 0) = S2(0, 1);
         }
-        if (!S2.allFinite()) break;
+        if (!S2.allFinite()) {
+          if (wide && !reference) {  // the wide ring failed: the levels as without it
+            wide = false;
+            Lr = m_std;
+            level_order = prm.smoothing_order;
+            continue;
+          }
+          if (stepping) {  // the level below failed: the selected level whole
+            S2 = Ssel;
+            done = true;
+          }
+          break;
+        }
         if (!shrinking) {
           done = true;
           break;
@@ -763,12 +813,54 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
             }
           sref = wg > 0.0 ? std::sqrt(ws / wg) : 0.0;
           reference = false;
-          Lr = m;
+          Lr = wide ? m : m_std;
+          level_order = wide ? prm.smoothing_wide_order : prm.smoothing_order;
+          continue;
+        }
+        if (stepping) {  // s_vv moved toward the level below the selected one
+          Ssel(1, 1) += prm.smoothing_wide_step * (S2(1, 1) - Ssel(1, 1));
+          S2 = Ssel;
+          done = true;
+          break;
+        }
+        const Eigen::Matrix2d dS = S2 - Sref;
+        const bool pass = tangentTensorNorm(dS(0, 0), dS(0, 1), dS(1, 1)) <= prm.smoothing_shrink_sigmas * sref;
+        if (wide) {
+          wide = false;
+          wide_pass = pass;
+          Swide = S2;
+          Lr = m_std;
           level_order = prm.smoothing_order;
           continue;
         }
-        const Eigen::Matrix2d dS = S2 - Sref;
-        if (tangentTensorNorm(dS(0, 0), dS(0, 1), dS(1, 1)) <= prm.smoothing_shrink_sigmas * sref) {
+        if (pass && wide_pass) {
+          // s_vv pulled toward the wide ring's by d t / (t + d^2), d their difference, t =
+          // smoothing_wide_sigmas^2 x this level's variance of its centre value (sandwich, the
+          // fits independent with variance s^2 / 2 per component).
+          const int nc = order == 0 ? 1 : order == 1 ? 3 : order == 2 ? 6 : 10;
+          Eigen::MatrixXd B = Eigen::MatrixXd::Zero(nc, nc);
+          for (const Row& row : rows) B.noalias() += (0.5 * row.w * row.w * row.s * row.s) * row.q.head(nc) * row.q.head(nc).transpose();
+          Eigen::VectorXd e0 = Eigen::VectorXd::Zero(nc);
+          e0[0] = 1.0;
+          const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
+          const Eigen::VectorXd z = Nn.ldlt().solve(e0);
+          const double t = prm.smoothing_wide_sigmas * prm.smoothing_wide_sigmas * z.dot(B * z);
+          const double d = Swide(1, 1) - S2(1, 1);
+          if (std::isfinite(t) && t > 0.0) S2(1, 1) += d * t / (t + d * d);
+          done = true;
+          break;
+        }
+        if (pass) {
+          if (prm.smoothing_wide_step > 0.0 && Lr == m_std && Mw > M && m > m_std && Lr / 2 > prm.smoothing_shrink_min) {
+            // The wide ring failed its test and the top level passed (the field varies over the
+            // wide ring, not over this one): s_vv moves smoothing_wide_step of the way to the next
+            // level's. Not below a lower level: there the ring meets a feature, and s_vv from
+            // fewer fits broke crest lines (README demo 19 lines instead of 16).
+            Ssel = S2;
+            stepping = true;
+            Lr /= 2;
+            continue;
+          }
           done = true;
           break;
         }
@@ -874,7 +966,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       RingGatherer gather(n);  // the neighbours smoothShapeOperators gathers
       for (const int i : *only)
         if (points.col(i).allFinite())
-          for (const int j : gather.gather(points, graph, i, params.smoothing_neighbors, 8)) mark[j] = 2;
+          for (const int j : gather.gather(points, graph, i, std::max(params.smoothing_neighbors, params.smoothing_wide_neighbors), 8)) mark[j] = 2;
     }
     if (params.adaptive_scale)
       for (int i = 0; i < n; ++i)

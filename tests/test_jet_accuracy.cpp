@@ -209,6 +209,28 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
                 "ellipsoid k_min, Monge k_max / k_min not met\n");
 }
 
+TEST_F(JetAccuracy, NoisyWideRingOptOut) {
+  // JetParams::smoothing_wide_neighbors 0: the ring selection without the wide ring for s_vv
+  // (the default before it). Measured (seed 7), k_max / k_min: ellipsoid 0.0424 / 0.0666, Monge
+  // 0.0776 / 0.1215, as the default read then; the default now 0.0424 / 0.0562 and 0.0768 /
+  // 0.1204. Asserted: the opt-out within measured + ~10 %, and the default's k_min below it on
+  // both (the wide ring's gain; seeds 1 and 2 see crest/jet_fit.h).
+  crest::CurvatureParams off;
+  off.jet.smoothing_wide_neighbors = 0;
+  off.extremality_mode = crest::ExtremalityMode::Off;  // k only
+  crest::CurvatureParams on;
+  on.extremality_mode = crest::ExtremalityMode::Off;
+  const struct { const char* name; double k_max, k_min; } cases[] = {{"ellipsoid", 0.047, 0.073}, {"monge", 0.085, 0.134}};
+  for (const auto& c : cases) {
+    const auto a = run(c.name, 0.2, 0.02, off, "(no wide ring)");
+    const auto b = run(c.name, 0.2, 0.02, on, "(default, k only)");
+    EXPECT_LE(a.k_max, c.k_max) << c.name;
+    EXPECT_LE(a.k_min, c.k_min) << c.name;
+    EXPECT_LT(b.k_min, a.k_min) << c.name << ": the wide ring's gain on k_min";
+    EXPECT_LE(b.k_max, a.k_max + 0.0005) << c.name;
+  }
+}
+
 TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
   // noisy_scale = Noise (the default before Auto): K from the noise level alone. Robust vs plain
   // least squares measured 1.29x (ellipsoid), 1.02x (Monge).

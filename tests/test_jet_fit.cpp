@@ -284,6 +284,14 @@ TEST(JetFit, ParamsValidate) {
   crest::JetParams p;
   p.degree = 5;
   EXPECT_THROW(p.validate(), std::invalid_argument);
+  for (auto set : {+[](crest::JetParams& q) { q.smoothing_order = 4; }, +[](crest::JetParams& q) { q.smoothing_wide_neighbors = -1; },
+                   +[](crest::JetParams& q) { q.smoothing_wide_order = 4; }, +[](crest::JetParams& q) { q.smoothing_wide_sigmas = -1.0; },
+                   +[](crest::JetParams& q) { q.smoothing_wide_step = 1.5; }}) {
+    crest::JetParams q;
+    EXPECT_NO_THROW(q.validate());
+    set(q);
+    EXPECT_THROW(q.validate(), std::invalid_argument);
+  }
   EXPECT_EQ(crest::robustLossFromString("welsch"), crest::RobustLoss::Welsch);
   EXPECT_THROW(crest::robustLossFromString("l1"), std::invalid_argument);
 }

@@ -264,7 +264,8 @@ struct JetParams {
   int smoothing_neighbors = 250;
   double smoothing_noise_threshold = 0.05;
   /// Order of the smoothing's local regression in the tangent coordinates: 0 the weighted mean
-  /// (the default before the ring selection; see above), 1 linear, 2 quadratic (the default). Falls back to a lower order where
+  /// (the default before the ring selection; see above), 1 linear, 2 quadratic (the default), 3
+  /// cubic (see smoothing_wide_neighbors). Falls back to a lower order where
   /// the ring cannot support it (a one-sided ring at a border, few valid neighbours).
   int smoothing_order = 2;
   /// In the smoothing's weights no fit's sigma counts as less than smoothing_sigma_floor x the
@@ -338,6 +339,49 @@ struct JetParams {
   /// within 0.002, 5 % spike bursts Monge k_pair 0.110 -> 0.105).
   double smoothing_shrink_sigmas = 2.5;
   int smoothing_shrink_min = 24;
+  /// Wide ring for the smoothed s_vv (0 = off; with the ring selection only): after the
+  /// reference, a regression of order smoothing_wide_order over the nearest
+  /// smoothing_wide_neighbors (cubic: over a ring that wide the field is no longer quadratic;
+  /// the torus' 600-ring reaches around the tube) is put to the ring selection's test. Where it
+  /// passes, the selected level's s_vv (v = t_min of the point's own fit: s_vv ~ k_min) moves
+  /// toward the wide ring's by d t / (t + d^2), d their difference and t smoothing_wide_sigmas^2
+  /// x the selected level's variance of its centre value (sandwich, fits independent with
+  /// variance s^2 / 2: it under-reads the true variance ~3-4x, so 3 means about one true
+  /// sigma). Where the wide ring fails and the top level (smoothing_neighbors) passes, the field
+  /// varies over the wide ring: s_vv moves smoothing_wide_step (0 = off) of the way to the next
+  /// level's (125), a half step by default. The ellipsoid's k_min
+  /// error is variance on its flat sides, where both rings read the same; the Monge's is bias,
+  /// which the step trims. Measured (5k, 0.2 x spacing + 2 % box outliers, k_max / k_min, mean
+  /// of seeds 7, 1, 2; seed 7 in brackets), off -> 600, order 3, 3 sigmas, half step (the
+  /// default): ellipsoid 0.0442 / 0.0611 (0.0424 / 0.0666) -> 0.0442 / 0.0528 (0.0424 / 0.0562),
+  /// Monge 0.0832 / 0.1188 (0.0776 / 0.1215) -> 0.0822 / 0.1181 (0.0768 / 0.1204), sphere 0.0317
+  /// / 0.0384 -> 0.0308 / 0.0322, torus 0.0345 / 0.0666 (0.0330 / 0.0645) -> 0.0345 / 0.0631
+  /// (0.0330 / 0.0648); |e_max| / |e_min| (seed 7) ellipsoid 0.240 / 0.295 -> 0.240 / 0.275,
+  /// Monge 0.470 / 0.299 -> 0.476 / 0.296; 20k (seed 7) ellipsoid k_min 0.0687 -> 0.0554, Monge
+  /// 0.0829 -> 0.0756. The full step: Monge 0.0811 / 0.1169, the rest the same, but the 20k
+  /// noisy ellipsoid + 2 % outliers kept 5 lines, P 0.899 (tests/test_crest_lines_accuracy; 2
+  /// lines, P 0.973, with the half step and without the wide ring); no step: Monge 0.0832 /
+  /// 0.1205 (worse than off). Others (full step): 500, 2 sigmas: ellipsoid k_min 0.0561, Monge
+  /// 0.0813 / 0.1174, torus 0.0632; 500, 3: 0.0543, 0.1184, 0.0627; 600, 4: 0.0513, 0.1181,
+  /// 0.0632; 800, 3: 0.0509, 0.1150, but torus 0.0649 (seed 7 0.0676); the step below lower
+  /// levels too: the same table, part_scan 19 lines; order 2 for the wide ring (offline, 500):
+  /// torus k_min 0.0685. README demo (data/part_scan.ply): 17 lines (13 / 4) -> 16 (13 / 3),
+  /// within 0.02 ridges P / R 1.000 / 0.986 -> 1.000 / 0.978, valleys 0.996 / 0.985 -> 1.000 /
+  /// 0.987. Cost: 20k noisy ellipsoid / Monge, 1 thread, computeCurvature CPU 6.11 / 6.19 ->
+  /// 7.96 / 8.02 s (loaded machine; the 600-ring's gather, median cut and cubic sums). Dropped: a
+  /// cubic as the smoothing itself (smoothing_order 3 over 400 / 500: ellipsoid 0.0705 / 0.0595,
+  /// 0.0651 / 0.0581, Monge 0.093 / 0.144, 0.100 / 0.159), the quadratic over 400 (ellipsoid
+  /// 0.0556 / 0.0535, Monge 0.110 / 0.140), per-component Lepski / estimated-MSE choice among
+  /// 500 ... 31 (sandwich variance x 6-48, bias from adjacent levels, also averaged over 30-300
+  /// neighbours: Monge k_max 0.073-0.076 but ellipsoid k_max 0.051-0.064), per-component
+  /// inverse-variance weights (Monge 0.092 / 0.126), the weights' sigma exponent 0.5 / 1.5
+  /// (ellipsoid k_max 0.049, torus k_min 0.076). A per-point, per-component oracle over the
+  /// levels 500 ... 31 (quadratic and cubic) reads ellipsoid 0.023 / 0.032, Monge 0.045 / 0.072:
+  /// the room is in the choice, which the fits' noise hides.
+  int smoothing_wide_neighbors = 600;
+  int smoothing_wide_order = 3;
+  double smoothing_wide_sigmas = 3.0;
+  double smoothing_wide_step = 0.5;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 
