@@ -99,17 +99,16 @@ void JetParams::validate() const {
   if (!(bias_sigma_factor >= 0.0)) throw std::invalid_argument("JetParams.bias_sigma_factor must be >= 0");
   if (!(bias_noise_threshold >= 0.0)) throw std::invalid_argument("JetParams.bias_noise_threshold must be >= 0");
   if (smoothing_neighbors < 0) throw std::invalid_argument("JetParams.smoothing_neighbors must be >= 0");
-  if (smoothing_order < 0 || smoothing_order > 2) throw std::invalid_argument("JetParams.smoothing_order must be 0, 1 or 2");
+  if (smoothing_order < 0 || smoothing_order > 3) throw std::invalid_argument("JetParams.smoothing_order must be 0, 1, 2 or 3");
   if (!(smoothing_sigma_floor >= 0.0)) throw std::invalid_argument("JetParams.smoothing_sigma_floor must be >= 0");
-  if (smoothing_iterations < 0) throw std::invalid_argument("JetParams.smoothing_iterations must be >= 0");
-  if (!(smoothing_normal_limit >= 0.0)) throw std::invalid_argument("JetParams.smoothing_normal_limit must be >= 0");
-  if (!(smoothing_feature_sigmas >= 0.0))
-    throw std::invalid_argument("JetParams.smoothing_feature_sigmas must be >= 0");
-  if (smoothing_feature_inner < 3) throw std::invalid_argument("JetParams.smoothing_feature_inner must be >= 3");
-  if (smoothing_feature_iterations < 1)
-    throw std::invalid_argument("JetParams.smoothing_feature_iterations must be >= 1");
   if (!(smoothing_shrink_sigmas >= 0.0)) throw std::invalid_argument("JetParams.smoothing_shrink_sigmas must be >= 0");
   if (smoothing_shrink_min < 1) throw std::invalid_argument("JetParams.smoothing_shrink_min must be >= 1");
+  if (smoothing_wide_neighbors < 0) throw std::invalid_argument("JetParams.smoothing_wide_neighbors must be >= 0");
+  if (smoothing_wide_order < 0 || smoothing_wide_order > 3)
+    throw std::invalid_argument("JetParams.smoothing_wide_order must be 0, 1, 2 or 3");
+  if (!(smoothing_wide_sigmas >= 0.0)) throw std::invalid_argument("JetParams.smoothing_wide_sigmas must be >= 0");
+  if (!(smoothing_wide_step >= 0.0 && smoothing_wide_step <= 1.0))
+    throw std::invalid_argument("JetParams.smoothing_wide_step must be in [0, 1]");
   if (!(smoothing_debias >= 0.0)) throw std::invalid_argument("JetParams.smoothing_debias must be >= 0");
   if (!(smoothing_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.smoothing_outlier_cut must be >= 0");
   if (!(smoothing_noise_threshold >= 0.0))
@@ -571,36 +570,36 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
                           const std::vector<char>* subset) {
   const int n = field.size();
   const int M = prm.smoothing_neighbors;
+  // JetParams::smoothing_wide_neighbors: the ring gathered is the wider of the two.
+  const int Mw = prm.smoothing_shrink_sigmas > 0.0 && prm.smoothing_order > 0 ? prm.smoothing_wide_neighbors : 0;
+  const int MG = std::max(M, Mw);
   const double cut = prm.smoothing_outlier_cut;
   const Eigen::Matrix3Xf t_max = field.t_max, t_min = field.t_min, normal = field.normal;
   const Eigen::VectorXf k_max = field.k_max, k_min = field.k_min;
   const Eigen::VectorXf sig_max = field.sigma_k_max, sig_min = field.sigma_k_min;
   std::vector<char> ok(n);
   for (int i = 0; i < n; ++i) ok[i] = field.valid(i);
-  // The normal cut (cos of smoothing_normal_limit; -1 = off: the 60-degree filter alone).
-  const double normal_cos = prm.smoothing_normal_limit > 0.0 ? std::cos(prm.smoothing_normal_limit) : -1.0;
   const int nt = detail::resolveThreads(threads);
 #pragma omp parallel num_threads(nt)
   {
     RingGatherer gather(n);
     std::vector<int> use;
-    std::vector<double> v0, v1, dev, res;
+    std::vector<double> v0, v1, dev;
     struct Row {
-      Eigen::Matrix<double, 6, 1> q;
+      Eigen::Matrix<double, 10, 1> q;
       Eigen::Vector3d val;
-      double w, s, rw, g;
+      double w, s, g;
     };
     std::vector<Row, Eigen::aligned_allocator<Row>> rows;
-    std::vector<unsigned> stamp(normal_cos > -1.0 ? n : 0, 0u);
-    unsigned gen = 0;
-    std::vector<int> frontier, next, level_use;
+    std::vector<int> level_use;
 #pragma omp for schedule(dynamic, 64)
     for (int i = 0; i < n; ++i) {
       if (!ok[i] || (subset && !(*subset)[i])) continue;
       // The M nearest (graph rows, or rings of the graph: the same set for the subset marks).
-      const std::vector<int>& nb = gather.gather(pts, graph, i, M, 8);
+      const std::vector<int>& nb = gather.gather(pts, graph, i, MG, 8);
       const int m = static_cast<int>(nb.size());
       if (m <= 0) continue;
+      const int m_std = std::min(M, m);  // the top of the ring selection's levels
       const Eigen::Vector3d np = normal.col(i).cast<double>(), pi = pts.col(i).cast<double>();
       const double h2 = (pts.col(nb[m - 1]).cast<double>() - pi).squaredNorm();
       if (!(h2 > 0.0)) continue;
@@ -609,47 +608,9 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       // spikes) would take the mean over; neighbours whose k_max or k_min lies more than cut x
       // 1.4826 MAD from the neighbourhood's median are left out.
       use.clear();
-      if (normal_cos > -1.0) {
-        // JetParams::smoothing_normal_limit: breadth-first from i through the graph edges among
-        // the gathered ring, not through samples whose normal turns by more than the limit (a
-        // sharp edge or the far side of a fillet), so what lies beyond is not reached either.
-        if (++gen == 0) {
-          std::fill(stamp.begin(), stamp.end(), 0u);
-          gen = 1;
-        }
-        const unsigned in_ring = gen;
-        if (++gen == 0) {  // (never with 2^32 points visited twice per point; kept for safety)
-          std::fill(stamp.begin(), stamp.end(), 0u);
-          gen = 2;
-        }
-        for (const int j : nb) stamp[j] = in_ring;
-        const unsigned seen = gen;
-        stamp[i] = seen;
-        frontier.assign(1, i);
-        if (ok[i]) use.push_back(i);
-        while (!frontier.empty()) {
-          next.clear();
-          for (const int v : frontier)
-            for (const int* jp = graph.begin(v); jp != graph.end(v); ++jp) {
-              const int j = *jp;
-              if (stamp[j] != in_ring) continue;  // outside the ring, or seen
-              stamp[j] = seen;
-              if (!ok[j] || !(normal.col(j).cast<double>().dot(np) >= normal_cos)) continue;
-              next.push_back(j);
-            }
-          for (const int j : next) use.push_back(j);
-          frontier.swap(next);
-        }
-        // Distance order again (the regression's inner ring reads the nearest first).
-        std::sort(use.begin() + (ok[i] ? 1 : 0), use.end(), [&](int a, int b) {
-          const float da = (pts.col(a) - pts.col(i)).squaredNorm(), db = (pts.col(b) - pts.col(i)).squaredNorm();
-          return da != db ? da < db : a < b;
-        });
-      } else {
-        for (int t = -1; t < m; ++t) {
-          const int j = t < 0 ? i : nb[t];
-          if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
-        }
+      for (int t = -1; t < m; ++t) {
+        const int j = t < 0 ? i : nb[t];
+        if (ok[j] && normal.col(j).cast<double>().dot(np) >= 0.5) use.push_back(j);
       }
       // JetParams::smoothing_shrink_sigmas (Lepski-style ring selection): the estimate over the
       // nearest smoothing_shrink_min at order 0 (the mean, biased little over so few) is the
@@ -663,12 +624,15 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
       u = (u - u.dot(np) * np).normalized();
       const Eigen::Vector3d v = np.cross(u);
       const bool shrinking = prm.smoothing_shrink_sigmas > 0.0 && prm.smoothing_order > 0 &&
-                             m > prm.smoothing_shrink_min;
-      int Lr = m, level_order = prm.smoothing_order;
-      Eigen::Matrix2d S2, Sref = Eigen::Matrix2d::Zero();
+                             m_std > prm.smoothing_shrink_min;
+      int Lr = m_std, level_order = prm.smoothing_order;
+      Eigen::Matrix2d S2, Sref = Eigen::Matrix2d::Zero(), Swide = Eigen::Matrix2d::Zero(), Ssel = Eigen::Matrix2d::Zero();
       double sref = 0.0;
       bool done = false;
       bool reference = shrinking;  // the first pass computes the reference
+      // JetParams::smoothing_wide_neighbors: after the reference, the wide ring's regression (its
+      // ring selection test as for the levels); then the levels from m_std down as before.
+      bool wide = shrinking && Mw > M && m > m_std, wide_pass = false, stepping = false;
       if (reference) {
         Lr = prm.smoothing_shrink_min;
         level_order = 0;
@@ -721,13 +685,18 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           row.s = s2 > 0.0 && std::isfinite(s2) ? std::sqrt(s2) : 0.0;
           if (row.s > 0.0) row.w /= s2;
           const double x = d.dot(u) / h, y = d.dot(v) / h;
-          row.q << 1.0, x, y, x * x, x * y, y * y;
+          row.q << 1.0, x, y, x * x, x * y, y * y, x * x * x, x * x * y, x * y * y, y * y * y;
           row.val = Eigen::Vector3d(u.dot(Sq * u), u.dot(Sq * v), v.dot(Sq * v));
-          row.rw = 1.0;
           rows.push_back(row);
         }
         const int cnt = static_cast<int>(rows.size());
-        if (cnt == 0) break;
+        if (cnt == 0) {
+          if (stepping) {  // no level below: the selected level whole
+            S2 = Ssel;
+            done = true;
+          }
+          break;
+        }
         // No fit weighs more than 1 / smoothing_sigma_floor^2 times one of the ring's median sigma:
         // a fit that matched a burst of spikes exactly reads sigma ~ 1e-13 and would take over
         // any ring it is in (5k Monge, seed 2, 5 % bursts of 8: k_pair 1.06 over 250 without this).
@@ -745,10 +714,11 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
               }
           }
         }
-        Eigen::Matrix<double, 6, 6> N;
-        Eigen::Matrix<double, 6, 3> R, C;
+        Eigen::Matrix<double, 10, 10> N;
+        Eigen::Matrix<double, 10, 3> R, C;
+        const int nq = level_order >= 3 ? 10 : 6;
         int order = 0;
-        // Weighted least squares over the first `count` rows (weights w x rw) at the highest order
+        // Weighted least squares over the first `count` rows (weights w) at the highest order
         // up to max_order the rows support (a one-sided ring at a border, few valid neighbours:
         // lower orders where the normal matrix is near singular). False if no weight is left.
         auto solve = [&](int count, int max_order) {
@@ -756,15 +726,20 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           R.setZero();
           for (int q = 0; q < count; ++q) {
             const Row& row = rows[q];
-            const double w = row.w * row.rw;
-            N.noalias() += w * row.q * row.q.transpose();
-            R.noalias() += w * row.q * row.val.transpose();
+            const double w = row.w;
+            if (nq == 6) {
+              N.topLeftCorner<6, 6>().noalias() += w * row.q.head<6>() * row.q.head<6>().transpose();
+              R.topRows<6>().noalias() += w * row.q.head<6>() * row.val.transpose();
+            } else {
+              N.noalias() += w * row.q * row.q.transpose();
+              R.noalias() += w * row.q * row.val.transpose();
+            }
           }
           if (!(N(0, 0) > 0.0)) return false;
           C.setZero();
-          order = std::min(max_order, 2);
+          order = std::min(max_order, 3);
           for (; order >= 0; --order) {
-            const int nc = order == 0 ? 1 : order == 1 ? 3 : 6;
+            const int nc = order == 0 ? 1 : order == 1 ? 3 : order == 2 ? 6 : 10;
             if (count < 2 * nc) continue;
             const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
             const Eigen::LDLT<Eigen::MatrixXd> ldlt(Nn);
@@ -775,48 +750,15 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           if (order < 0) C.row(0) = R.row(0) / N(0, 0);
           return true;
         };
-        // Frobenius norm of a row's tensor residual against the regression C (s_uv counts twice).
-        auto tensorResidual = [&](const Row& row) {
-          const Eigen::Vector3d e = row.val - C.transpose() * row.q;
-          return tangentTensorNorm(e[0], e[1], e[2]);
-        };
-        // JetParams::smoothing_feature_sigmas: neighbours whose tensor lies far from the
-        // regression's prediction at their position, in units of their own fit's sigma, are
-        // weighted down (Tukey): across a fillet or a sharp edge the ring holds a second k
-        // population. The first prediction is a linear regression over the nearest
-        // smoothing_feature_inner (the centre's side of a feature dominates there); then the
-        // full regression is reweighted against itself smoothing_feature_iterations times.
-        if (prm.smoothing_feature_sigmas > 0.0 && cnt > prm.smoothing_feature_inner) {
-          const double c = prm.smoothing_feature_sigmas;
-          auto reweight = [&]() {
-            for (Row& row : rows)
-              if (row.s > 0.0) row.rw = detail::robustWeight(RobustLoss::Tukey, tensorResidual(row) / (c * row.s));
-          };
-          if (solve(prm.smoothing_feature_inner, std::min(level_order, 1))) {
-            reweight();
-            for (int it = 1; it < prm.smoothing_feature_iterations; ++it) {
-              if (!solve(cnt, level_order)) break;
-              reweight();
-            }
+        if (!solve(cnt, level_order)) {
+          if (stepping) {
+            S2 = Ssel;
+            done = true;
           }
+          break;
         }
-        // JetParams::smoothing_iterations: Tukey reweighting on the residuals against the
-        // regression (in units of each fit's sigma, scale 1.4826 MAD): a ring of 250 holds wild
-        // fits the median cut keeps where k itself varies (a burst of spikes next to a bump).
-        for (int it = 0;; ++it) {
-          if (!solve(cnt, level_order)) break;
-          if (it >= prm.smoothing_iterations) break;
-          res.resize(cnt);
-          for (int q = 0; q < cnt; ++q) res[q] = rows[q].s > 0.0 ? tensorResidual(rows[q]) / rows[q].s : 0.0;
-          dev.assign(res.begin(), res.end());
-          std::nth_element(dev.begin(), dev.begin() + cnt / 2, dev.end());
-          const double scale = 1.4826 * dev[cnt / 2] * 4.685;
-          if (!(scale > 0.0)) break;
-          for (int q = 0; q < cnt; ++q) rows[q].rw = detail::robustWeight(RobustLoss::Tukey, res[q] / scale);
-        }
-        if (!(N(0, 0) > 0.0)) break;
         S2 << C(0, 0), C(0, 1), C(0, 1), C(0, 2);
-        if (order == 2 && prm.smoothing_debias > 0.0 && fit_radius) {
+        if (order >= 2 && prm.smoothing_debias > 0.0 && fit_radius) {
           // A quadratic height fit over a disc of radius r reads the shape operator plus
           // r^2 / 16 times its Laplacian (the quartic terms of the height projected on the
           // quadratic ones); the regression's second-order terms estimate that Laplacian.
@@ -826,9 +768,17 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
             // fits' errors were independent with the variances the weights assume (they are
             // correlated: the gate absorbs that factor), so a Laplacian that is noise (the sphere's)
             // corrects little.
-            Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
-            a[3] = a[5] = 2.0 / h2L;
-            const double var = a.dot(N.ldlt().solve(a));
+            double var;
+            if (order == 2) {
+              Eigen::Matrix<double, 6, 1> a = Eigen::Matrix<double, 6, 1>::Zero();
+              a[3] = a[5] = 2.0 / h2L;
+              const Eigen::Matrix<double, 6, 6> N6 = N.topLeftCorner<6, 6>();
+              var = a.dot(N6.ldlt().solve(a));
+            } else {  // the cubic terms are in the normal matrix
+              Eigen::Matrix<double, 10, 1> a = Eigen::Matrix<double, 10, 1>::Zero();
+              a[3] = a[5] = 2.0 / h2L;
+              var = a.dot(N.ldlt().solve(a));
+            }
             const double g2 = prm.smoothing_debias_gate * prm.smoothing_debias_gate * std::max(var, 0.0);
             for (int c = 0; c < 3; ++c) lap[c] *= lap[c] * lap[c] / (lap[c] * lap[c] + g2 + 1e-300);
           }
@@ -839,7 +789,19 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           S2(0, 1) -= 0.5 * (f1 + f2) * lap[1];
           S2(1, 0) = S2(0, 1);
         }
-        if (!S2.allFinite()) break;
+        if (!S2.allFinite()) {
+          if (wide && !reference) {  // the wide ring failed: the levels as without it
+            wide = false;
+            Lr = m_std;
+            level_order = prm.smoothing_order;
+            continue;
+          }
+          if (stepping) {  // the level below failed: the selected level whole
+            S2 = Ssel;
+            done = true;
+          }
+          break;
+        }
         if (!shrinking) {
           done = true;
           break;
@@ -854,12 +816,54 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
             }
           sref = wg > 0.0 ? std::sqrt(ws / wg) : 0.0;
           reference = false;
-          Lr = m;
+          Lr = wide ? m : m_std;
+          level_order = wide ? prm.smoothing_wide_order : prm.smoothing_order;
+          continue;
+        }
+        if (stepping) {  // s_vv moved toward the level below the selected one
+          Ssel(1, 1) += prm.smoothing_wide_step * (S2(1, 1) - Ssel(1, 1));
+          S2 = Ssel;
+          done = true;
+          break;
+        }
+        const Eigen::Matrix2d dS = S2 - Sref;
+        const bool pass = tangentTensorNorm(dS(0, 0), dS(0, 1), dS(1, 1)) <= prm.smoothing_shrink_sigmas * sref;
+        if (wide) {
+          wide = false;
+          wide_pass = pass;
+          Swide = S2;
+          Lr = m_std;
           level_order = prm.smoothing_order;
           continue;
         }
-        const Eigen::Matrix2d dS = S2 - Sref;
-        if (tangentTensorNorm(dS(0, 0), dS(0, 1), dS(1, 1)) <= prm.smoothing_shrink_sigmas * sref) {
+        if (pass && wide_pass) {
+          // s_vv pulled toward the wide ring's by d t / (t + d^2), d their difference, t =
+          // smoothing_wide_sigmas^2 x this level's variance of its centre value (sandwich, the
+          // fits independent with variance s^2 / 2 per component).
+          const int nc = order == 0 ? 1 : order == 1 ? 3 : order == 2 ? 6 : 10;
+          Eigen::MatrixXd B = Eigen::MatrixXd::Zero(nc, nc);
+          for (const Row& row : rows) B.noalias() += (0.5 * row.w * row.w * row.s * row.s) * row.q.head(nc) * row.q.head(nc).transpose();
+          Eigen::VectorXd e0 = Eigen::VectorXd::Zero(nc);
+          e0[0] = 1.0;
+          const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
+          const Eigen::VectorXd z = Nn.ldlt().solve(e0);
+          const double t = prm.smoothing_wide_sigmas * prm.smoothing_wide_sigmas * z.dot(B * z);
+          const double d = Swide(1, 1) - S2(1, 1);
+          if (std::isfinite(t) && t > 0.0) S2(1, 1) += d * t / (t + d * d);
+          done = true;
+          break;
+        }
+        if (pass) {
+          if (prm.smoothing_wide_step > 0.0 && Lr == m_std && Mw > M && m > m_std && Lr / 2 > prm.smoothing_shrink_min) {
+            // The wide ring failed its test and the top level passed (the field varies over the
+            // wide ring, not over this one): s_vv moves smoothing_wide_step of the way to the next
+            // level's. Not below a lower level: there the ring meets a feature, and s_vv from
+            // fewer fits broke crest lines (README demo 19 lines instead of 16).
+            Ssel = S2;
+            stepping = true;
+            Lr /= 2;
+            continue;
+          }
           done = true;
           break;
         }
@@ -965,7 +969,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       RingGatherer gather(n);  // the neighbours smoothShapeOperators gathers
       for (const int i : *only)
         if (points.col(i).allFinite())
-          for (const int j : gather.gather(points, graph, i, params.smoothing_neighbors, 8)) mark[j] = 2;
+          for (const int j : gather.gather(points, graph, i, std::max(params.smoothing_neighbors, params.smoothing_wide_neighbors), 8)) mark[j] = 2;
     }
     if (params.adaptive_scale)
       for (int i = 0; i < n; ++i)

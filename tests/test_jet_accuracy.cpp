@@ -214,32 +214,26 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
                 "ellipsoid k_min, Monge k_max / k_min not met\n");
 }
 
-TEST_F(JetAccuracy, NoisyFeatureAwareQuadraticSmoothingOptIn) {
-  // The opt-in quadratic smoothing above with the feature-aware ring (JetParams::
-  // smoothing_normal_limit 0.4, smoothing_feature_sigmas 4): the ring stops at normals turned by
-  // more than 0.4 rad and neighbours far from the regression in their fits' sigma are weighted
-  // down. On smooth surfaces it gives back part of the quadratic's gain. Measured (seed 7),
-  // k_max / k_min: ellipsoid 0.0568 / 0.0751, Monge 0.0810 / 0.1310, sphere 0.0375 / 0.0458,
-  // torus 0.0551 / 0.0699; |e_max| / |e_min| ellipsoid 0.252 / 0.374, Monge 0.573 / 0.392.
-  // Asserted at measured + ~10 %; and 1 and 2 threads give the same bits.
-  crest::CurvatureParams cp = quadraticSmoothingOptIn();
-  cp.jet.smoothing_normal_limit = 0.4;
-  cp.jet.smoothing_feature_sigmas = 4.0;
-  // (post: with the post-pass's fine ring |e| ellipsoid 0.205 / 0.305, Monge 0.502 / 0.293.)
-  expectNoisyWithin({{"ellipsoid", 0.063, 0.083, 0.23, 0.335, 0.0, 0.0}, {"monge", 0.089, 0.144, 0.55, 0.325, 0.0, 0.0}},
-                    cp, "(feature-aware)", nullptr);
-  const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.02, 2000, 3);
-  crest::CurvatureInput in;
-  in.points = &s.points;
-  cp.threads = cp.normals.threads = 1;
-  const crest::CurvatureField one = crest::computeCurvature(in, cp).field;
-  cp.threads = cp.normals.threads = 2;
-  const crest::CurvatureField two = crest::computeCurvature(in, cp).field;
-  int same = 0;
-  for (int i = 0; i < one.size(); ++i)
-    same += (one.k_max[i] == two.k_max[i] || (std::isnan(one.k_max[i]) && std::isnan(two.k_max[i]))) &&
-            (one.k_min[i] == two.k_min[i] || (std::isnan(one.k_min[i]) && std::isnan(two.k_min[i])));
-  EXPECT_EQ(same, one.size()) << "1 vs 2 threads";
+TEST_F(JetAccuracy, NoisyWideRingOptOut) {
+  // JetParams::smoothing_wide_neighbors 0: the ring selection without the wide ring for s_vv
+  // (the default before it). Measured (seed 7), k_max / k_min: ellipsoid 0.0424 / 0.0666, Monge
+  // 0.0776 / 0.1215, as the default read then; the default now 0.0424 / 0.0562 and 0.0768 /
+  // 0.1204. Asserted: the opt-out within measured + ~10 %, and the default's k_min below it on
+  // both (the wide ring's gain; seeds 1 and 2 see crest/jet_fit.h).
+  crest::CurvatureParams off;
+  off.jet.smoothing_wide_neighbors = 0;
+  off.extremality_mode = crest::ExtremalityMode::Off;  // k only
+  crest::CurvatureParams on;
+  on.extremality_mode = crest::ExtremalityMode::Off;
+  const struct { const char* name; double k_max, k_min; } cases[] = {{"ellipsoid", 0.047, 0.073}, {"monge", 0.085, 0.134}};
+  for (const auto& c : cases) {
+    const auto a = run(c.name, 0.2, 0.02, off, "(no wide ring)");
+    const auto b = run(c.name, 0.2, 0.02, on, "(default, k only)");
+    EXPECT_LE(a.k_max, c.k_max) << c.name;
+    EXPECT_LE(a.k_min, c.k_min) << c.name;
+    EXPECT_LT(b.k_min, a.k_min) << c.name << ": the wide ring's gain on k_min";
+    EXPECT_LE(b.k_max, a.k_max + 0.0005) << c.name;
+  }
 }
 
 TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {

@@ -292,6 +292,14 @@ TEST(JetFit, ParamsValidate) {
     q.*f = 0.0;  // 0: the behaviour before (no de-biasing where the quartic check replaced k)
     EXPECT_NO_THROW(q.validate());
   }
+  for (auto set : {+[](crest::JetParams& q) { q.smoothing_order = 4; }, +[](crest::JetParams& q) { q.smoothing_wide_neighbors = -1; },
+                   +[](crest::JetParams& q) { q.smoothing_wide_order = 4; }, +[](crest::JetParams& q) { q.smoothing_wide_sigmas = -1.0; },
+                   +[](crest::JetParams& q) { q.smoothing_wide_step = 1.5; }}) {
+    crest::JetParams q;
+    EXPECT_NO_THROW(q.validate());
+    set(q);
+    EXPECT_THROW(q.validate(), std::invalid_argument);
+  }
   EXPECT_EQ(crest::robustLossFromString("welsch"), crest::RobustLoss::Welsch);
   EXPECT_THROW(crest::robustLossFromString("l1"), std::invalid_argument);
 }
