@@ -37,6 +37,9 @@ void ExtremalityParams::validate() const {
   req(feature_fraction >= 0.0 && feature_fraction <= 1.0, "feature_fraction", "in [0, 1]");
   req(fine_radius_factor >= 0.0 && fine_radius_factor < radius_factor, "fine_radius_factor", "in [0, radius_factor)");
   req(fine_sigmas >= 0.0 && std::isfinite(fine_sigmas), "fine_sigmas", ">= 0");
+  req(shape_neighbors >= 0, "shape_neighbors", ">= 0");
+  req(shape_sigmas >= 0.0 && std::isfinite(shape_sigmas), "shape_sigmas", ">= 0");
+  req(shape_level >= 0.0 && std::isfinite(shape_level), "shape_level", ">= 0");
 }
 
 const char* toString(ExtremalityMode m) {
@@ -91,9 +94,10 @@ struct Ring {
   }
 };
 
-// What the walk reads of a point, in one 44-byte record (see estimateExtremalities).
+// What the walk reads of a point, in one 56-byte record (see estimateExtremalities); t (t_max)
+// for ExtremalityParams::shape_neighbors.
 struct WalkPoint {
-  float x[3], n[3], k[2], s[2];
+  float x[3], n[3], t[3], k[2], s[2];
   bool valid, usable;  // estimated; and with finite k (can be a ring sample)
 };
 
@@ -103,6 +107,7 @@ struct WalkPoint {
 struct Found {
   double d2, u, v;
   float k[2], s[2];
+  int j;  // the point
 };
 struct Key {
   double d2;
@@ -272,11 +277,119 @@ class GradientFit {
   double sig_hint_[2] = {0.0, 0.0}, mad_hint_[2] = {0.0, 0.0};
 };
 
+// ExtremalityParams::shape_neighbors: the slopes d s_uu / du and d s_vv / dv at p (frame tu, tv of
+// p) of a cubic regression of the shape-operator field over the nearest `m` samples of the ring
+// (keys nearest first; weights exp(-2 d^2 / h^2), h the m-th distance, over max(sigma, 0.5 x the
+// median sigma)^2 with sigma = hypot(sigma_k_max, sigma_k_min), the smoothing's weights), and
+// their variances from the normal equations; false if singular. Each neighbour's tensor
+// k1 a a^T + k2 b b^T is carried into p's tangent plane by the minimal rotation of its normal onto
+// p's (as the smoothing does); with a the rotated t_max, (alpha, beta) = (a.tu, a.tv) and b = n x a,
+// s_uu = k1 alpha^2 + k2 beta^2 and s_vv = k1 beta^2 + k2 alpha^2. Neighbours whose normal turns by
+// more than 60 degrees, or whose k lies more than 12 x 1.4826 MAD from the median, are left out
+// (the smoothing's filters).
+class ShapeSlope {
+ public:
+  /// out: e_max, e_min (slopes per unit length), their variances. inv_R: 1 / the ring radius (the
+  /// ring's tangent coordinates are in units of it).
+  bool fit(const std::vector<WalkPoint>& wp, int i, const std::vector<Found>& found, const std::vector<Key>& keys,
+           int m, const Eigen::Vector3d& tu, const Eigen::Vector3d& tv, double inv_R, double out[4]) {
+    const Eigen::Vector3d np = Eigen::Map<const Eigen::Vector3f>(wp[i].n).cast<double>();
+    const double h2 = found[keys[m - 1].idx].d2;
+    if (!(h2 > 0.0)) return false;
+    const double h = std::sqrt(h2);
+    rows_.clear();
+    sg_.clear();
+    for (int q = 0; q < m; ++q) {
+      const Found& f = found[keys[q].idx];
+      const WalkPoint& w = wp[f.j];  // in cache: the walk has just read it
+      const Eigen::Vector3d nq = Eigen::Map<const Eigen::Vector3f>(w.n).cast<double>();
+      const double c = nq.dot(np);
+      if (!(c >= 0.5)) continue;
+      // a = R t, R = I + [v]x + [v]x^2 / (1 + c), v = nq x np: the minimal rotation of nq onto np.
+      const Eigen::Vector3d t = Eigen::Map<const Eigen::Vector3f>(w.t).cast<double>();
+      const Eigen::Vector3d vx = nq.cross(np), vt = vx.cross(t);
+      const Eigen::Vector3d a = t + vt + vx.cross(vt) / (1.0 + c);
+      const double al = a.dot(tu), be = a.dot(tv);
+      const double k1 = f.k[0], k2 = f.k[1];
+      Row r;
+      r.u = f.u, r.v = f.v, r.d2 = f.d2, r.k1 = k1, r.k2 = k2;
+      r.suu = k1 * al * al + k2 * be * be;
+      r.svv = k1 * be * be + k2 * al * al;
+      const double s2 = double(f.s[0]) * f.s[0] + double(f.s[1]) * f.s[1];
+      r.s = s2 > 0.0 && std::isfinite(s2) ? std::sqrt(s2) : 0.0;
+      if (r.s > 0.0) sg_.push_back(r.s);
+      rows_.push_back(r);
+    }
+    const int n = static_cast<int>(rows_.size());
+    constexpr int M = 10;
+    // Without sigma_k (the tensor and focal estimators, exact fields) the variances have no scale.
+    if (n < 2 * M || static_cast<int>(sg_.size()) * 2 < n) return false;
+    double med[2], lim[2];
+    for (int a = 0; a < 2; ++a) {
+      dev_.resize(n);
+      for (int q = 0; q < n; ++q) dev_[q] = a ? rows_[q].k2 : rows_[q].k1;
+      std::nth_element(dev_.begin(), dev_.begin() + n / 2, dev_.end());
+      med[a] = dev_[n / 2];
+      for (double& z : dev_) z = std::abs(z - med[a]);
+      std::nth_element(dev_.begin(), dev_.begin() + n / 2, dev_.end());
+      lim[a] = dev_[n / 2] > 0.0 ? 12.0 * 1.4826 * dev_[n / 2] : std::numeric_limits<double>::infinity();
+    }
+    double floor = 0.0;
+    if (!sg_.empty()) {
+      std::nth_element(sg_.begin(), sg_.begin() + sg_.size() / 2, sg_.end());
+      floor = 0.5 * sg_[sg_.size() / 2];
+    }
+    const double scale = 1.0 / (h * inv_R);  // ring units (1 / R) to units of h
+    double N[M][M] = {}, B[M][2] = {};
+    double r[M];
+    for (const Row& row : rows_) {
+      if (std::abs(row.k1 - med[0]) > lim[0] || std::abs(row.k2 - med[1]) > lim[1]) continue;
+      double w = std::exp(-2.0 * row.d2 / h2);
+      if (row.s > 0.0) {
+        const double s = std::max(row.s, floor);
+        w /= s * s;
+      }
+      const double u = row.u * scale, v = row.v * scale;
+      r[0] = 1.0, r[1] = u, r[2] = v, r[3] = u * u, r[4] = u * v, r[5] = v * v;
+      r[6] = u * u * u, r[7] = u * u * v, r[8] = u * v * v, r[9] = v * v * v;
+      for (int p = 0; p < M; ++p) {
+        const double wr = w * r[p];
+        for (int q = p; q < M; ++q) N[p][q] += wr * r[q];
+        B[p][0] += wr * row.suu;
+        B[p][1] += wr * row.svv;
+      }
+    }
+    Eigen::Matrix<double, M, M> Nm;
+    Eigen::Matrix<double, M, 4> Bm = Eigen::Matrix<double, M, 4>::Zero();
+    for (int p = 0; p < M; ++p) {
+      for (int q = p; q < M; ++q) Nm(p, q) = Nm(q, p) = N[p][q];
+      Bm(p, 0) = B[p][0], Bm(p, 1) = B[p][1];
+    }
+    Bm(1, 2) = 1.0, Bm(2, 3) = 1.0;  // unit vectors: the slopes' rows of N^-1
+    const Eigen::LDLT<Eigen::Matrix<double, M, M>> ldlt(Nm);
+    if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-10)) return false;
+    const Eigen::Matrix<double, M, 4> C = ldlt.solve(Bm);
+    out[0] = C(1, 0) / h;
+    out[1] = C(2, 1) / h;
+    out[2] = C(1, 2) / h2;
+    out[3] = C(2, 3) / h2;
+    return std::isfinite(out[0]) && std::isfinite(out[1]) && out[2] >= 0.0 && out[3] >= 0.0;
+  }
+
+ private:
+  struct Row {
+    double u, v, d2, k1, k2, suu, svv, s;
+  };
+  std::vector<Row> rows_;
+  std::vector<double> sg_, dev_;
+};
+
 }  // namespace
 
 ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const CurvatureField& field,
                                         const NeighborGraph& graph, const ExtremalityParams& params, int threads) {
   params.validate();
+  const bool shape = params.shape_neighbors > 0 && params.sigma_weights;
   const int n = static_cast<int>(points.cols());
   if (field.size() != n) throw std::invalid_argument("estimateExtremalities: field size does not match the points");
   if (graph.size() != n) throw std::invalid_argument("estimateExtremalities: graph size does not match the points");
@@ -289,14 +402,14 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
   const std::vector<float> nn = detail::nearestDistances(graph);
   const float normal_cos = params.normal_limit > 0.0 ? static_cast<float>(std::cos(params.normal_limit)) : 0.0f;
   const int nt = detail::resolveThreads(threads);
-  // What the walk reads of a point, packed into one record (44 bytes per point for the pass): the
+  // What the walk reads of a point, packed into one record (56 bytes per point for the pass): the
   // walk visits ~20 graph edges per ring sample (30k noisy: ~5000 per point, ~250 samples), and
   // from the field's eight arrays each visit touched up to eight cache lines.
   std::vector<WalkPoint> wp(n);
 #pragma omp parallel for num_threads(nt) schedule(static)
   for (int j = 0; j < n; ++j) {
     WalkPoint& q = wp[j];
-    for (int c = 0; c < 3; ++c) q.x[c] = points(c, j), q.n[c] = field.normal(c, j);
+    for (int c = 0; c < 3; ++c) q.x[c] = points(c, j), q.n[c] = field.normal(c, j), q.t[c] = field.t_max(c, j);
     q.k[0] = field.k_max[j], q.k[1] = field.k_min[j];
     q.s[0] = field.sigma_k_max[j], q.s[1] = field.sigma_k_min[j];
     q.valid = field.valid(j);
@@ -315,6 +428,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
     Ring ring, fine;
     std::vector<double> cut_d2;  // squared distances of the samples normal_limit dropped
     GradientFit fitter;
+    ShapeSlope shape_fit;
 #pragma omp for schedule(dynamic, 256)
     for (int i = 0; i < n; ++i) {
       if (!field.valid(i)) continue;
@@ -349,7 +463,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
       int walked = 0;  // points walked through
       int cut = 0;  // samples inside the radius and the bending ellipse dropped by normal_limit
       cut_d2.clear();
-      found.push_back({0.0, 0.0, 0.0, {field.k_max[i], field.k_min[i]}, {field.sigma_k_max[i], field.sigma_k_min[i]}});
+      found.push_back({0.0, 0.0, 0.0, {field.k_max[i], field.k_min[i]}, {field.sigma_k_max[i], field.sigma_k_min[i]}, i});
       stamp[i] = gen;
       frontier.assign(1, i);
       while (!frontier.empty()) {
@@ -377,7 +491,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
             if (!q.usable) continue;
             if (nd <= 0.0f) continue;  // the other side of a sheet, or an outlier
             if (!inside) continue;
-            found.push_back({d2, u, v, {q.k[0], q.k[1]}, {q.s[0], q.s[1]}});
+            found.push_back({d2, u, v, {q.k[0], q.k[1]}, {q.s[0], q.s[1]}, j});
           }
         }
         walked += static_cast<int>(next.size());
@@ -472,6 +586,22 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
       if (!std::isfinite(gmax) || !std::isfinite(gmin)) {
         keep(fine_only ? ExtremalitySource::NearFeature : ExtremalitySource::FitFailed);
         continue;
+      }
+      if (shape && !fine_only) {
+        // ExtremalityParams::shape_neighbors: the ring's e moved towards the shape-operator slope
+        // e_s where their difference d and the ring's e itself both stand out of e_s's noise.
+        double sl[4];
+        if (shape_fit.fit(wp, i, found, keys, std::min(m, params.shape_neighbors), tu, tv, 1.0 / R, sl)) {
+          auto toward = [&](double g, double es, double var) {  // g: the ring's slope in units of 1 / R
+            const double er = g / R, d = es - er;
+            const double t2 = params.shape_sigmas * params.shape_sigmas * var;
+            const double l2 = params.shape_level * params.shape_level * var;
+            const double w = (d * d / (d * d + t2)) * (params.shape_level > 0.0 ? er * er / (er * er + l2) : 1.0);
+            return std::isfinite(w) ? (er + w * d) * R : g;
+          };
+          gmax = toward(gmax, sl[0], sl[2]);
+          if (params.shape_min) gmin = toward(gmin, sl[1], sl[3]);
+        }
       }
       // The mix with the input e (input_weight): both are noisy estimates of the same
       // derivative with largely independent errors (a cubic coefficient of one wide jet against

@@ -182,6 +182,15 @@ TEST(Extremality, BadParametersThrow) {
   p = {};
   p.fine_sigmas = -1;
   EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.shape_neighbors = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.shape_sigmas = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.shape_level = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
   const Eigen::Matrix3Xf fewer = x.s.points.leftCols(100);
   EXPECT_THROW(crest::estimateExtremalities(fewer, x.field, x.graph), std::invalid_argument);
   EXPECT_EQ(crest::extremalityModeFromString("auto"), crest::ExtremalityMode::Auto);
@@ -260,6 +269,7 @@ TEST(ExtremalityPipeline, FineRingCutsTheBiasOnNoisyClouds) {
   crest::ExtremalityParams ring;  // the ring alone
   ring.radius_factor = 16;
   ring.fine_radius_factor = 0;
+  ring.shape_neighbors = 0;  // the rings as they were measured, without the shape-operator slope
   crest::ExtremalityParams two = ring;
   two.radius_factor = 24;
   two.fine_radius_factor = 8;
@@ -300,6 +310,49 @@ TEST(ExtremalityPipeline, FineRingCutsTheBiasOnNoisyClouds) {
     EXPECT_TRUE(std::isfinite(mb.e_abs_max)) << label;
     EXPECT_GE(rb.countFrom(crest::ExtremalitySource::Gradient), s.size() * 9 / 10) << label;
   }
+}
+
+// The shape-operator slope (ExtremalityParams::shape_neighbors) on the issue-3 noisy clouds (5k,
+// 0.2 x spacing + 2 % box outliers, seed 7, the default jets with the quadratic smoothing):
+// against the same pass without it, |e_max| relative L2 (sphere: rms |e|), measured: Monge 0.4695
+// -> 0.4113, ellipsoid 0.2399 -> 0.2326, sphere 0.0402 -> 0.0404 (max 0.156 both); e_min is not
+// touched (shape_min off). Asserted at measured + ~10 % and against the pass without it. Without
+// sigma_k (an exact field) the slope has no noise scale and is not used: the same bits.
+TEST(ExtremalityPipeline, ShapeSlopeCutsTheFlankBias) {
+  crest::ExtremalityParams off;
+  off.shape_neighbors = 0;
+  const struct {
+    const char* name;
+    double e_max, ratio;  // limit, and limit of default / off
+  } cases[] = {{"monge", 0.45, 0.92}, {"ellipsoid", 0.255, 1.0}, {"sphere", 0.044, 1.02}};
+  crest_test::printMetricsHeader();
+  for (const auto& c : cases) {
+    const crest::SurfaceSamples s = crest_test::seededSamples(c.name, 0.2, 0.02);
+    crest::CurvatureInput in;
+    in.points = &s.points;
+    crest::CurvatureParams cp;
+    cp.extremality_mode = crest::ExtremalityMode::Off;
+    const crest::CurvatureResult r = crest::computeCurvature(in, cp);
+    const bool closed = crest::makeSurface(c.name)->closed();
+    crest::CurvatureField a = r.field, b = r.field;
+    const crest::ExtremalityResult ra = crest::estimateExtremalities(s.points, r.field, r.graph, off);
+    const crest::ExtremalityResult rb = crest::estimateExtremalities(s.points, r.field, r.graph);
+    crest::applyExtremalities(a, ra);
+    crest::applyExtremalities(b, rb);
+    const auto ma = crest_test::evaluateField(s, a, closed, 0.15), mb = crest_test::evaluateField(s, b, closed, 0.15);
+    crest_test::printMetrics(std::string(c.name) + " noisy, ring only", ma);
+    crest_test::printMetrics(std::string(c.name) + " noisy, shape slope", mb);
+    EXPECT_LE(mb.e_max, c.e_max) << c.name;
+    EXPECT_LE(mb.e_max, c.ratio * ma.e_max) << c.name;
+    EXPECT_LE(mb.e_abs_max, 1.05 * ma.e_abs_max) << c.name;  // also false for inf / NaN
+    EXPECT_EQ(ra.source, rb.source) << c.name;
+    EXPECT_TRUE((ra.e_min.array() == rb.e_min.array() || (ra.e_min.array().isNaN() && rb.e_min.array().isNaN())).all())
+        << c.name;
+  }
+  const Exact x = exactField("ellipsoid", 3000);
+  const crest::ExtremalityResult ea = crest::estimateExtremalities(x.s.points, x.field, x.graph, off);
+  const crest::ExtremalityResult eb = crest::estimateExtremalities(x.s.points, x.field, x.graph);
+  EXPECT_TRUE((ea.e_max.array() == eb.e_max.array() || (ea.e_max.array().isNaN() && eb.e_max.array().isNaN())).all());
 }
 
 // Clean clouds: Auto leaves the jets' e alone, bit for bit (clean bars are met by the jets).

@@ -19,6 +19,9 @@
 //     CurvatureField::sigma_k_max / sigma_k_min, floored), then a few IRLS steps with Tukey's
 //     biweight on the k residuals (an outlier's k is anything).
 //  3. e_max = d k_max / du at p, e_min = d k_min / dv at p: the sign follows p's stored t.
+//  4. (ExtremalityParams::shape_neighbors) e_max moved towards the slope of a cubic regression of
+//     the shape-operator field over the ring's nearest samples where the two differ, and the
+//     ring's e_max stands out, beyond that slope's noise (the plane's bias on steep flanks).
 // k_max of a neighbour is its larger principal curvature whatever the orientation of its t, so
 // no alignment of directions is needed; the field is smooth away from umbilics. Near-umbilic
 // points (k_max - k_min below umbilic_ratio (|k_max| + |k_min|) or below umbilic_sigmas x its
@@ -254,6 +257,60 @@ struct ExtremalityParams {
   /// at that density the fine ring is too small; at 5k the ring of 24 alone reads 0.62).
   double fine_radius_factor = 8.0;
   double fine_sigmas = 4.0;
+  /// Shape-operator slope (0 = off; default 1000): the ring's e_max moved towards the slope of a
+  /// cubic regression of the shape-operator field over the ring's nearest shape_neighbors,
+  ///   e = e_r + w (e_s - e_r),  w = d^2 / (d^2 + (shape_sigmas sd)^2) x e_r^2 / (e_r^2 + (shape_level sd)^2),
+  /// e_r the ring's e (above), e_s = d s_uu / du at p (Hellmann-Feynman: d k_max / ds along t_max
+  /// where t_max diagonalises the tensor), s_uu the tangent tensor k1 a a^T + k2 b b^T of each
+  /// neighbour carried into p's tangent plane as the smoothing carries it, d = e_s - e_r, sd the
+  /// slope's standard error from the regression's normal equations (weights exp(-2 d^2 / h^2) /
+  /// max(sigma, 0.5 median sigma)^2, sigma = hypot(sigma_k); without sigma_k, or with
+  /// sigma_weights off: not used). The first factor takes e_s where it departs from e_r by more
+  /// than its noise (the plane's bias on the flanks), the second only where e_r itself stands out
+  /// of that noise (on flat parts and near-umbilic points e_s is noise: the noisy sphere's rms
+  /// |e| 0.040 -> 0.045 without it). shape_min: the same for e_min (off: the e_min bars are met
+  /// and on noisier jets it costs, see below).
+  /// Why: the Monge flanks' |e_max| under-estimate (0.66 x the exact |e| on |e| > 2) is the
+  /// plane's own bias over the fine ring, not the smoothing's flattening of k: the same cubic on
+  /// the jets' unsmoothed tensors (a kd-tree probe, the nearest 500, tau 6) read 5k Monge 0.416
+  /// and on the smoothed ones 0.404 (flank ratio 0.876 / 0.886), so nothing needs exporting from
+  /// the smoothing stage. A cubic's slope is unbiased by the third-order terms the plane's picks
+  /// up; its noise is what the two weights hold back.
+  /// Measured (5k, 0.2 x spacing + 2 % box, default jets with the quadratic smoothing and
+  /// smoothing_shrink_min 24; mean of seeds 7, 1, 2, |e_max| / |e_min| relative L2; sphere and
+  /// torus rms |e|; off -> default): Monge 0.480 / 0.304 -> 0.423 / 0.304 (seed 7 0.4695 ->
+  /// 0.4113), ellipsoid 0.240 / 0.272 -> 0.234 / 0.272 (seed 7 0.2399 -> 0.2326), sphere 0.040 /
+  /// 0.037 -> 0.040 / 0.037 (seed 7 0.0402 -> 0.0404, max 0.16), torus 0.369 / 0.115 unchanged;
+  /// 20k (seeds 1, 7) Monge 0.415 -> 0.413, ellipsoid 0.178 -> 0.172, sphere 0.092 -> 0.094.
+  /// noisy_scale Noise opt-out (seed 7): ellipsoid 0.467 / 0.388 -> 0.496 / 0.388, Monge 0.609 ->
+  /// 0.592. 20k crest lines (tests/test_crest_lines_accuracy) P / R: noisy Monge 0.985 / 0.849 ->
+  /// 0.998 / 0.857, + 2 % outliers 0.981 / 0.877 -> 0.983 / 0.878, ellipsoid (both) unchanged;
+  /// data/part_scan.ply 17 lines (13 / 4) -> 16 (11 / 5), README-demo P / R within 0.02 ridges
+  /// 1.000 / 0.986 -> 1.000 / 0.979, valleys 0.996 / 0.985 -> 0.996 / 0.980. Cost: 20k noisy
+  /// ellipsoid crest curvature, 1 thread, CPU 6.0 -> 7.1 s.
+  /// Measured and dropped (5k 3-seed Monge |e_max| / 20k seeds 1, 7; default 0.480 / 0.415):
+  /// - the difference weight alone (shape_level 0): shape_sigmas 6 0.392 / 0.46 (20k seed 7 0.528:
+  ///   on the flat parts, |e| < 0.5, the 20k squared error grew 0.114 -> 0.175 of the total), 10
+  ///   0.398, 15 0.415 / 0.422, 20 0.430, and the noisy sphere 0.045 / 0.042 at 10 (max 0.24 on
+  ///   seed 7, the test's limit 0.17); a gap weight gap^2 / (gap^2 + (c hypot(sigma_k))^2) instead
+  ///   of the level weight: c 2, sigmas 6: 0.391 / 0.460, sphere 0.041;
+  /// - shape_level 7 / 5 (sigmas 4): 0.415 / 0.418, 0.409 / 0.427; sigmas 2 / 3 / 6 with level 5-7:
+  ///   0.411-0.414 / 0.418-0.429 (the 5k gain and the 20k loss trade ~1 : 1); level 20: 0.444;
+  /// - shape_neighbors 500 / 700 / 1500: 0.427 / 0.420, - / 0.415, 0.423 / 0.413 (at 5k the
+  ///   bending ellipse and the ring cap the fit near 1000);
+  /// - a quadratic instead of the cubic (250, sigmas 6, difference weight): 0.411, |e_min| 0.36;
+  /// - the weight from the plane's predicted bias on the cubic's field (its second- and third-order
+  ///   part fitted by the fine ring's plane) instead of d: 0.436-0.526 on seed 7;
+  /// - the variance from the fit's weighted residuals (chi^2 per unit weight) instead of sigma_k:
+  ///   sigmas 20-30 seed 7 0.444-0.451 with the sphere at 0.065-0.083; with level 25-50 0.464-0.468;
+  ///   20k 0.467-0.541 (its calibration on the sphere, rms e_s / predicted sd: 11.2 at 5k, 9.7 at
+  ///   20k; with sigma_k 1.9 / 2.5: neither tracks the density);
+  /// - e_min too (shape_min): 3-seed Monge / ellipsoid |e_min| 0.304 / 0.272 -> 0.291 / 0.262, but
+  ///   the noisy_scale Noise opt-out's ellipsoid |e_min| 0.388 -> 0.406 (its test's limit 0.40).
+  int shape_neighbors = 1000;
+  double shape_sigmas = 4.0;
+  double shape_level = 10.0;
+  bool shape_min = false;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
