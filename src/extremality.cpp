@@ -595,8 +595,8 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
           auto toward = [&](double g, double es, double var) {  // g: the ring's slope in units of 1 / R
             const double er = g / R, d = es - er;
             const double t2 = params.shape_sigmas * params.shape_sigmas * var;
-            const double l2 = params.shape_level * params.shape_level * var;
-            const double w = (d * d / (d * d + t2)) * (params.shape_level > 0.0 ? er * er / (er * er + l2) : 1.0);
+            const double l2 = params.shape_level * params.shape_level * var, e2 = er * er;
+            const double w = (d * d / (d * d + t2)) * (params.shape_level > 0.0 ? e2 * e2 / (e2 * e2 + l2 * l2) : 1.0);
             return std::isfinite(w) ? (er + w * d) * R : g;
           };
           gmax = toward(gmax, sl[0], sl[2]);

@@ -259,7 +259,7 @@ struct ExtremalityParams {
   double fine_sigmas = 4.0;
   /// Shape-operator slope (0 = off; default 1000): the ring's e_max moved towards the slope of a
   /// cubic regression of the shape-operator field over the ring's nearest shape_neighbors,
-  ///   e = e_r + w (e_s - e_r),  w = d^2 / (d^2 + (shape_sigmas sd)^2) x e_r^2 / (e_r^2 + (shape_level sd)^2),
+  ///   e = e_r + w (e_s - e_r),  w = d^2 / (d^2 + (shape_sigmas sd)^2) x e_r^4 / (e_r^4 + (shape_level sd)^4),
   /// e_r the ring's e (above), e_s = d s_uu / du at p (Hellmann-Feynman: d k_max / ds along t_max
   /// where t_max diagonalises the tensor), s_uu the tangent tensor k1 a a^T + k2 b b^T of each
   /// neighbour carried into p's tangent plane as the smoothing carries it, d = e_s - e_r, sd the
@@ -278,10 +278,11 @@ struct ExtremalityParams {
   /// up; its noise is what the two weights hold back.
   /// Measured (5k, 0.2 x spacing + 2 % box, default jets with the quadratic smoothing and
   /// smoothing_shrink_min 24; mean of seeds 7, 1, 2, |e_max| / |e_min| relative L2; sphere and
-  /// torus rms |e|; off -> default): Monge 0.480 / 0.304 -> 0.423 / 0.304 (seed 7 0.4695 ->
-  /// 0.4113), ellipsoid 0.240 / 0.272 -> 0.234 / 0.272 (seed 7 0.2399 -> 0.2326), sphere 0.040 /
-  /// 0.037 -> 0.040 / 0.037 (seed 7 0.0402 -> 0.0404, max 0.16), torus 0.369 / 0.115 unchanged;
-  /// 20k (seeds 1, 7) Monge 0.415 -> 0.413, ellipsoid 0.178 -> 0.172, sphere 0.092 -> 0.094.
+  /// torus rms |e|; off -> default): Monge 0.480 / 0.304 -> 0.411 / 0.304 (seed 7 0.4695 ->
+  /// 0.4041), ellipsoid 0.240 / 0.272 -> 0.233 / 0.272, sphere 0.040 / 0.037 unchanged (seed 7
+  /// 0.0402 -> 0.0402), torus 0.369 / 0.115 unchanged; 20k (seeds 1, 7) Monge 0.415 -> 0.410,
+  /// ellipsoid 0.178 -> 0.170, sphere 0.092 -> 0.093. (With the level weight squared, e_r^2 /
+  /// (e_r^2 + (10 sd)^2), the first landed form: 0.423 (seed 7 0.4113) and 20k 0.413 / 0.172 / 0.094.)
   /// noisy_scale Noise opt-out (seed 7): ellipsoid 0.467 / 0.388 -> 0.496 / 0.388, Monge 0.609 ->
   /// 0.592. 20k crest lines (tests/test_crest_lines_accuracy) P / R: noisy Monge 0.985 / 0.849 ->
   /// 0.998 / 0.857, + 2 % outliers 0.981 / 0.877 -> 0.983 / 0.878, ellipsoid (both) unchanged;
@@ -294,8 +295,12 @@ struct ExtremalityParams {
   ///   0.398, 15 0.415 / 0.422, 20 0.430, and the noisy sphere 0.045 / 0.042 at 10 (max 0.24 on
   ///   seed 7, the test's limit 0.17); a gap weight gap^2 / (gap^2 + (c hypot(sigma_k))^2) instead
   ///   of the level weight: c 2, sigmas 6: 0.391 / 0.460, sphere 0.041;
-  /// - shape_level 7 / 5 (sigmas 4): 0.415 / 0.418, 0.409 / 0.427; sigmas 2 / 3 / 6 with level 5-7:
-  ///   0.411-0.414 / 0.418-0.429 (the 5k gain and the 20k loss trade ~1 : 1); level 20: 0.444;
+  /// - the level weight squared (e_r^2 / (e_r^2 + (L sd)^2)): L 10 0.423 / 0.413, 7 / 5 (sigmas 4)
+  ///   0.415 / 0.418, 0.409 / 0.427; sigmas 2 / 3 / 6 with L 5-7: 0.411-0.414 / 0.418-0.429 (the 5k
+  ///   gain and the 20k loss trade ~1 : 1), L 20: 0.444; to the fourth: L 5 0.406 / 0.420, 10
+  ///   0.421, sigmas 3 with L 7 0.409 / 0.413 (seed 7 0.4023);
+  /// - with the shape slope on, fine ring 5.66 with fine_sigmas 3: 0.412 (seed 7 0.413), sphere
+  ///   0.042 / 0.040; fine ring 11.3: 0.443; ring 20: 0.423 (seed 7 0.405), sphere 0.046 / 0.043;
   /// - shape_neighbors 500 / 700 / 1500: 0.427 / 0.420, - / 0.415, 0.423 / 0.413 (at 5k the
   ///   bending ellipse and the ring cap the fit near 1000);
   /// - a quadratic instead of the cubic (250, sigmas 6, difference weight): 0.411, |e_min| 0.36;
@@ -309,7 +314,7 @@ struct ExtremalityParams {
   ///   the noisy_scale Noise opt-out's ellipsoid |e_min| 0.388 -> 0.406 (its test's limit 0.40).
   int shape_neighbors = 1000;
   double shape_sigmas = 4.0;
-  double shape_level = 10.0;
+  double shape_level = 7.0;
   bool shape_min = false;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
