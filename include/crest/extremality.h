@@ -283,12 +283,13 @@ struct ExtremalityParams {
   /// 0.0402 -> 0.0402), torus 0.369 / 0.115 unchanged; 20k (seeds 1, 7) Monge 0.415 -> 0.410,
   /// ellipsoid 0.178 -> 0.170, sphere 0.092 -> 0.093. (With the level weight squared, e_r^2 /
   /// (e_r^2 + (10 sd)^2), the first landed form: 0.423 (seed 7 0.4113) and 20k 0.413 / 0.172 / 0.094.)
-  /// noisy_scale Noise opt-out (seed 7): ellipsoid 0.467 / 0.388 -> 0.496 / 0.388, Monge 0.609 ->
-  /// 0.592. 20k crest lines (tests/test_crest_lines_accuracy) P / R: noisy Monge 0.985 / 0.849 ->
-  /// 0.998 / 0.857, + 2 % outliers 0.981 / 0.877 -> 0.983 / 0.878, ellipsoid (both) unchanged;
-  /// data/part_scan.ply 17 lines (13 / 4) -> 16 (11 / 5), README-demo P / R within 0.02 ridges
-  /// 1.000 / 0.986 -> 1.000 / 0.979, valleys 0.996 / 0.985 -> 0.996 / 0.980. Cost: 20k noisy
-  /// ellipsoid crest curvature, 1 thread, CPU 6.0 -> 7.1 s.
+  /// noisy_scale Noise opt-out (seed 7): ellipsoid 0.467 / 0.388 -> 0.503 / 0.388, Monge 0.609 ->
+  /// 0.597. 20k crest lines (tests/test_crest_lines_accuracy) P / R: noisy Monge 0.985 / 0.849,
+  /// ellipsoid 1.000 / 0.994 and ellipsoid + 2 % outliers 0.973 / 0.989 unchanged, Monge + 2 %
+  /// outliers 0.981 / 0.877 -> 0.981 / 0.859; data/part_scan.ply 17 lines (13 / 4, length 20.56)
+  /// -> 16 (12 / 4, 20.39), README-demo P / R within 0.02 ridges 1.000 / 0.986 -> 1.000 / 0.979,
+  /// valleys 0.996 / 0.985 unchanged. Cost: 20k noisy ellipsoid crest curvature, 1 thread, CPU
+  /// 5.9 -> 7.1 s (the post-pass ~1.8x).
   /// Measured and dropped (5k 3-seed Monge |e_max| / 20k seeds 1, 7; default 0.480 / 0.415):
   /// - the difference weight alone (shape_level 0): shape_sigmas 6 0.392 / 0.46 (20k seed 7 0.528:
   ///   on the flat parts, |e| < 0.5, the 20k squared error grew 0.114 -> 0.175 of the total), 10
