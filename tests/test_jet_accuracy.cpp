@@ -12,13 +12,15 @@
 //   sphere, cylinder, torus clean: k <= 0.005, rms |e| <= 0.02 / R^2            -- met with R the
 //     smallest curvature radius (torus: tube radius 0.4, bar 0.125; 0.069 measured);
 //   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- NOT met for k
-//     but on the ellipsoid k_max (defaults: ellipsoid 0.042 / 0.067, Monge 0.078 / 0.122, with
-//     the quartic check and the quadratic shape-operator smoothing with its ring selection,
-//     JetParams::quartic_neighbors / smoothing_neighbors / smoothing_shrink_sigmas; 0.061 /
+//     but on the ellipsoid k_max (defaults: ellipsoid 0.041 / 0.056, Monge 0.057 / 0.111, with
+//     the quartic check and the quadratic shape-operator smoothing with its ring selection and
+//     its wide ring for k_min, JetParams::quartic_neighbors / smoothing_neighbors /
+//     smoothing_shrink_sigmas / smoothing_wide_neighbors; 0.042 / 0.067 and 0.078 / 0.122 before
+//     the de-biasing at the quartic check's points and the wide ring, 0.061 /
 //     0.085 and 0.093 / 0.140 with the mean over 16 before, 0.068 / 0.099 and 0.130 / 0.184
 //     without either; CGAL's best hand-picked setting per case: k 0.09-0.15, |e| 0.5); |e| see
 //     below. The assertions pin what we reach;
-//   robust vs plain least squares on k: 2x asked, 1.09x / 1.10x reached -- NOT met, and not
+//   robust vs plain least squares on k: 2x asked, 1.21x / 1.08x reached -- NOT met, and not
 //     reachable with these clouds: the outliers are uniform in the bounding box, so few fall in
 //     a neighbourhood (the adjacent-normal filter drops most of those), and the robust fit's k is
 //     the same with and without them. Measured before the quartic check / smoothing (k_pair,
@@ -172,8 +174,14 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   // With the de-biasing kept at the quartic check's replaced points (JetParams::
   // quartic_debias_max / _min), Monge k re-pinned at measured + ~10 %: 0.0568 / 0.1108 (|e| 0.468
   // / 0.277); ellipsoid 0.0411 / 0.0665, |e| 0.204 / 0.286 (limits kept).
-  expectNoisyWithin({{"ellipsoid", 0.047, 0.073, 0.265, 0.325, 1.0, 0.88, 9.8},
-                     {"monge", 0.063, 0.122, 0.52, 0.33, 1.0, 0.95, 20.3}},
+  // With the wide ring for s_vv (JetParams::smoothing_wide_neighbors) and the post-pass's
+  // shape-operator slope for e_max (ExtremalityParams::shape_neighbors), re-pinned at measured +
+  // ~10 %: ellipsoid k 0.0411 / 0.0561, |e| 0.194 / 0.265, max |e| 9.96 (the limit 9.8 -> 11.0:
+  // the exact max |e| is ~13.9, the clean row's 13.9, so 9.96 is no blow-up); Monge k 0.0567 /
+  // 0.1108, |e| 0.406 / 0.271, max 18.8; plain LS ellipsoid 0.0498 / 0.0662, Monge 0.0624 /
+  // 0.1192; robust vs plain on k 1.21x / 1.08x.
+  expectNoisyWithin({{"ellipsoid", 0.045, 0.062, 0.215, 0.29, 1.0, 0.88, 11.0},
+                     {"monge", 0.063, 0.122, 0.45, 0.30, 1.0, 0.95, 20.3}},
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf(
@@ -216,16 +224,16 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
 
 TEST_F(JetAccuracy, NoisyWideRingOptOut) {
   // JetParams::smoothing_wide_neighbors 0: the ring selection without the wide ring for s_vv
-  // (the default before it). Measured (seed 7), k_max / k_min: ellipsoid 0.0424 / 0.0666, Monge
-  // 0.0776 / 0.1215, as the default read then; the default now 0.0424 / 0.0562 and 0.0768 /
-  // 0.1204. Asserted: the opt-out within measured + ~10 %, and the default's k_min below it on
-  // both (the wide ring's gain; seeds 1 and 2 see crest/jet_fit.h).
+  // (the default before it). Measured (seed 7), k_max / k_min: ellipsoid 0.0411 / 0.0665, Monge
+  // 0.0568 / 0.1108 (with JetParams::quartic_debias_max / _min); the default 0.0411 / 0.0561 and
+  // 0.0567 / 0.1108. Asserted: the opt-out within measured + ~10 %, and the default's k_min
+  // below it on both (the wide ring's gain; seeds 1 and 2 see crest/jet_fit.h).
   crest::CurvatureParams off;
   off.jet.smoothing_wide_neighbors = 0;
   off.extremality_mode = crest::ExtremalityMode::Off;  // k only
   crest::CurvatureParams on;
   on.extremality_mode = crest::ExtremalityMode::Off;
-  const struct { const char* name; double k_max, k_min; } cases[] = {{"ellipsoid", 0.047, 0.073}, {"monge", 0.085, 0.134}};
+  const struct { const char* name; double k_max, k_min; } cases[] = {{"ellipsoid", 0.046, 0.073}, {"monge", 0.063, 0.122}};
   for (const auto& c : cases) {
     const auto a = run(c.name, 0.2, 0.02, off, "(no wide ring)");
     const auto b = run(c.name, 0.2, 0.02, on, "(default, k only)");

@@ -300,10 +300,11 @@ struct JetParams {
   /// (component-wise) Laplacian (the quartic terms of the height projected on the quadratic
   /// ones; the osculating-circle correction already removed the sphere's part), so the smoothed
   /// tensor loses smoothing_debias x r^2 / 16 x the Laplacian of the regression's quadratic
-  /// terms, r the radius of the refit each of k_max / k_min came from (0 where the quartic
-  /// check replaced it). Each component of the Laplacian is shrunk by L^2 / (L^2 + gate^2 var),
-  /// var its variance as the regression's weights model it (the fits' errors are correlated, so
-  /// the gate absorbs a factor): the sphere's Laplacian is noise. Measured (same cases as above,
+  /// terms, r the radius of the refit each of k_max / k_min came from (where the quartic check
+  /// replaced it, r^2 counts quartic_debias_max / _min times, 0 past quartic_debias_wrap). Each
+  /// component of the Laplacian is shrunk by L^2 / (L^2 + gate^2 var), var its variance as the
+  /// regression's weights model it (the fits' errors are correlated, so the gate absorbs a
+  /// factor): the sphere's Laplacian is noise. Measured (same cases as above,
   /// quadratic over 200): debias 1 without gate ellipsoid 0.051 / 0.082, Monge 0.071 / 0.118,
   /// sphere 0.052 / 0.060, torus 0.042 / 0.083; gate 2 / 5 / 10: ellipsoid 0.051 / 0.077, 0.050
   /// / 0.073, 0.049 / 0.072, Monge 0.071 / 0.118, 0.071 / 0.118, 0.072 / 0.120, sphere 0.046 /
