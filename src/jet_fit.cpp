@@ -94,6 +94,10 @@ void JetParams::validate() const {
   if (!(quartic_debias_max >= 0.0)) throw std::invalid_argument("JetParams.quartic_debias_max must be >= 0");
   if (!(quartic_debias_min >= 0.0)) throw std::invalid_argument("JetParams.quartic_debias_min must be >= 0");
   if (!(quartic_debias_wrap >= 0.0)) throw std::invalid_argument("JetParams.quartic_debias_wrap must be >= 0");
+  if (!(quartic_blend_variance >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_variance must be >= 0");
+  if (!(quartic_blend_anisotropy >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_anisotropy must be >= 0");
+  if (!(quartic_blend_residual >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_residual must be >= 0");
+  if (!(quartic_blend_wrap >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_wrap must be >= 0");
   if (!(bias_kappa_radius >= 0.0)) throw std::invalid_argument("JetParams.bias_kappa_radius must be >= 0");
   if (!(bias_min_ratio >= 1.0)) throw std::invalid_argument("JetParams.bias_min_ratio must be >= 1");
   if (!(bias_sigma_factor >= 0.0)) throw std::invalid_argument("JetParams.bias_sigma_factor must be >= 0");
@@ -418,8 +422,14 @@ double normalCurvatureAlong(const detail::JetCore& jc, const Eigen::Vector3d& t)
 // along t_max / t_min) replaced by those of a degree-4 fit on the quartic_neighbors nearest
 // where the two differ significantly and the quartic agrees with itself on half as many.
 // Returns which components were replaced (bit 0: k_max, bit 1: k_min).
+// refit_spread > 0 (smoothed clouds, JetParams::quartic_blend_variance > 0): k_min is instead
+// blended with the quartic's by an estimated-MSE weight (written to blend_min; -1 where it was
+// not), where the two principal curvatures are distinct (quartic_blend_anisotropy) and the
+// quartic's residual spread is at most quartic_blend_residual x the refit's (refit_spread:
+// residual scale x radius); elsewhere k_min takes the replacement test above.
 int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen::Vector3d& t_max,
-                 const Eigen::Vector3d& t_min, const JetParams& params) {
+                 const Eigen::Vector3d& t_min, const JetParams& params, double refit_spread = 0.0,
+                 double* blend_min = nullptr) {
   const int K4 = std::min(f.samples - 1, params.quartic_neighbors), Kh = std::max(K1, K4 / 2);
   if (Kh >= K4) return 0;
   JetParams p4 = params;
@@ -436,13 +446,24 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
   float* ks[2] = {&out.k_max[i], &out.k_min[i]};
   float* ss[2] = {&out.sigma_k_max[i], &out.sigma_k_min[i]};
   const Eigen::Vector3d* ts[2] = {&t_max, &t_min};
-  double k4[2], s4[2];
+  double k4[2], s4[2], vn = 0.0;
   bool take[2], any = false;
+  // The blend's gate: distinct principal curvatures (near an umbilic a noisier k_min widens the
+  // smoothed tensors' spread, the sphere's k_max 0.0317 -> 0.034 without it) and a difference
+  // larger than its own sigma (nested fits: sigma_4^2 - sigma_2^2).
+  bool blend = refit_spread > 0.0 && params.quartic_blend_variance > 0.0 &&
+               out.k_max[i] - out.k_min[i] >
+                   params.quartic_blend_anisotropy * std::hypot(out.sigma_k_max[i], out.sigma_k_min[i]);
   for (int a = 0; a < 2; ++a) {
     k4[a] = normalCurvatureAlong(j4, *ts[a]);
     s4[a] = detail::curvatureSigmaAlong(j4, *ts[a]);
     const double d = k4[a] - *ks[a];
-    take[a] = std::isfinite(k4[a]) && std::isfinite(s4[a]) && d * d > params.quartic_gate * params.quartic_gate * s4[a] * s4[a];
+    const bool ok = std::isfinite(k4[a]) && std::isfinite(s4[a]);
+    if (a == 1 && blend) {
+      vn = std::max(s4[1] * s4[1] - double(*ss[1]) * *ss[1], 0.25 * s4[1] * s4[1]);
+      blend = ok && d * d > vn;
+    }
+    take[a] = ok && (a == 1 && blend ? true : d * d > params.quartic_gate * params.quartic_gate * s4[a] * s4[a]);
     any |= take[a];
   }
   if (!any) return 0;
@@ -454,6 +475,22 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
     const double kh = normalCurvatureAlong(jh, *ts[a]), sh = detail::curvatureSigmaAlong(jh, *ts[a]);
     const double var = std::max(sh * sh - s4[a] * s4[a], 0.25 * sh * sh);
     const double d = kh - k4[a];
+    if (a == 1 && blend) {
+      // Weight l = b2 / (b2 + c vn + b4): b2 = (k4 - k2)^2 - vn the quadratic's squared bias
+      // beyond the difference's noise, b4 the quartic's own from its half-sample fit (a bias
+      // ~ r^4 ~ K^2: the half reads a quarter of it, b4 = 16 / 9 x the excess squared
+      // difference), c = quartic_blend_variance. Skipped where the quartic wraps (its residual
+      // spread above quartic_blend_residual x the refit's).
+      if (!(std::isfinite(kh) && std::isfinite(sh)) || j4.fit.scale * j4.h > params.quartic_blend_residual * refit_spread)
+        continue;
+      const double dk = k4[1] - *ks[1];
+      const double b2 = std::max(dk * dk - vn, 0.0), b4 = std::max(d * d - var, 0.0) * 16.0 / 9.0;
+      const double l = std::min(1.0, b2 / (b2 + params.quartic_blend_variance * vn + b4));
+      *ks[1] = static_cast<float>((1.0 - l) * *ks[1] + l * k4[1]);
+      *ss[1] = static_cast<float>((1.0 - l) * *ss[1] + l * s4[1]);
+      if (blend_min) *blend_min = l;
+      continue;
+    }
     if (!(std::isfinite(kh) && d * d <= params.quartic_consistency * params.quartic_consistency * var)) continue;
     *ks[a] = static_cast<float>(k4[a]);
     *ss[a] = static_cast<float>(s4[a]);
@@ -1140,7 +1177,14 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
       const int nq = static_cast<int>(std::min<double>(avail, std::floor(M_PI * r * r))) + 1;
       biasCorrect(f, out, i, na, nq, t_max, t_min, params, pk);
     }
-    const int replaced = prm.quartic_neighbors > 0 ? quarticCheck(f, out, i, K1, t_max, t_min, params) : 0;
+    // The k_min blend only on smoothed clouds (clean and low-noise clouds keep their bits) and
+    // where the refit's neighbourhood spans a small arc (max |k| r <= quartic_blend_wrap).
+    double blend_min = -1.0;
+    const bool blend_ok = smooth && std::max(std::abs(out.k_max[i]), std::abs(out.k_min[i])) * f.ws.d.col(na[1] - 1).norm() <=
+                                        prm.quartic_blend_wrap;
+    const int replaced = prm.quartic_neighbors > 0
+                             ? quarticCheck(f, out, i, K1, t_max, t_min, params, blend_ok ? jk.fit.scale * jk.h : 0.0, &blend_min)
+                             : 0;
     // JetParams::quartic_debias_max / _min: where the quartic check replaced a component, the
     // smoothing's de-biasing still reads that share of the refit's r^2 (none past
     // quartic_debias_wrap: |k| r too large for the r^2 series).
@@ -1151,6 +1195,9 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
         if (replaced & (1 << a)) {
           const double k = std::abs(a ? out.k_min[i] : out.k_max[i]);
           share = k * r <= prm.quartic_debias_wrap ? (a ? prm.quartic_debias_min : prm.quartic_debias_max) : 0.0;
+        } else if (a == 1 && blend_min >= 0.0) {  // blended: the quartic's part at its share
+          const double rs = std::abs(out.k_min[i]) * r <= prm.quartic_debias_wrap ? prm.quartic_debias_min : 0.0;
+          share = 1.0 - blend_min * (1.0 - rs);
         }
         fit_radius[2 * i + a] = static_cast<float>(r * std::sqrt(share));
       }

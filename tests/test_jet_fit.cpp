@@ -285,11 +285,13 @@ TEST(JetFit, ParamsValidate) {
   p.degree = 5;
   EXPECT_THROW(p.validate(), std::invalid_argument);
   for (double crest::JetParams::*f :
-       {&crest::JetParams::quartic_debias_max, &crest::JetParams::quartic_debias_min, &crest::JetParams::quartic_debias_wrap}) {
+       {&crest::JetParams::quartic_debias_max, &crest::JetParams::quartic_debias_min, &crest::JetParams::quartic_debias_wrap,
+        &crest::JetParams::quartic_blend_variance, &crest::JetParams::quartic_blend_anisotropy,
+        &crest::JetParams::quartic_blend_residual, &crest::JetParams::quartic_blend_wrap}) {
     crest::JetParams q;
     q.*f = -0.1;
     EXPECT_THROW(q.validate(), std::invalid_argument);
-    q.*f = 0.0;  // 0: the behaviour before (no de-biasing where the quartic check replaced k)
+    q.*f = 0.0;  // 0: the behaviour before (no de-biasing where the quartic check replaced k; no k_min blend)
     EXPECT_NO_THROW(q.validate());
   }
   EXPECT_EQ(crest::robustLossFromString("welsch"), crest::RobustLoss::Welsch);
