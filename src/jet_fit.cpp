@@ -487,7 +487,9 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
       const double b2 = std::max(dk * dk - vn, 0.0), b4 = std::max(d * d - var, 0.0) * 16.0 / 9.0;
       const double l = std::min(1.0, b2 / (b2 + params.quartic_blend_variance * vn + b4));
       *ks[1] = static_cast<float>((1.0 - l) * *ks[1] + l * k4[1]);
-      *ss[1] = static_cast<float>((1.0 - l) * *ss[1] + l * s4[1]);
+      // Its sigma as nested fits' (errors e4 = e2 + an independent part): s2^2 + l^2 (s4^2 - s2^2).
+      const double s2 = *ss[1];
+      *ss[1] = static_cast<float>(std::sqrt(s2 * s2 + l * l * std::max(s4[1] * s4[1] - s2 * s2, 0.0)));
       if (blend_min) *blend_min = l;
       continue;
     }

@@ -213,18 +213,20 @@ struct JetParams {
   /// quartic check's by an estimated-MSE weight instead of replaced: l = b2 / (b2 +
   /// quartic_blend_variance x vn + b4), vn = max(sigma_4^2 - sigma_2^2, sigma_4^2 / 4) the nested
   /// fits' difference variance, b2 = (k_4 - k_2)^2 - vn the quadratic's squared bias, b4 the
-  /// quartic's own from its half-sample fit (16 / 9 x its excess squared difference); the
+  /// quartic's own from its half-sample fit (16 / 9 x its excess squared difference); its
+  /// sigma_k_min as nested fits', sqrt(s2^2 + l^2 (s4^2 - s2^2)) (the linear (1 - l) s2 + l s4
+  /// read Monge k_min 0.1003, ellipsoid 0.0621; the refit's s2 kept 0.0958 / 0.0631); the
   /// smoothing's de-biasing reads 1 - l x (1 - quartic_debias_min) of the refit's r^2 there.
   /// Only where k_max - k_min > quartic_blend_anisotropy x hypot(sigma_k_max, sigma_k_min) and
   /// (k_4 - k_2)^2 > vn, and where the quartic's residual spread (scale x radius) is at most
   /// quartic_blend_residual x the refit's (it wraps, as on the ellipsoid's tips); elsewhere the
   /// replacement test above (quartic_gate, quartic_consistency); and only where the refit's
   /// neighbourhood spans a small arc, max(|k_max|, |k_min|) r <= quartic_blend_wrap (r the k_min
-  /// refit's radius; without it the README demo data/part_scan.ply went from 16 lines to 20).
+  /// refit's radius; without it the README demo data/part_scan.ply went from 16 lines to 20, with it 15).
   /// quartic_blend_variance 0 = off (replacement only).
   /// Measured (5k, 0.2 x spacing + 2 % box outliers, k_max / k_min, mean of seeds 7, 1, 2;
-  /// replacement -> blend): Monge 0.0624 / 0.1068 -> 0.0620 / 0.1003 (seed 7 0.0568 / 0.1108 ->
-  /// 0.0566 / 0.1065), ellipsoid 0.0433 / 0.0615 -> 0.0435 / 0.0621, sphere 0.0317 / 0.0384 ->
+  /// replacement -> blend): Monge 0.0624 / 0.1068 -> 0.0617 / 0.0988 (seed 7 0.0568 / 0.1108 ->
+  /// 0.0564 / 0.1042), ellipsoid 0.0433 / 0.0615 -> 0.0434 / 0.0622, sphere 0.0317 / 0.0384 ->
   /// 0.0317 / 0.0380, torus 0.0347 / 0.0666 -> 0.0347 / 0.0666. Dropped: the blend at every
   /// point (inverse-MSE weights, no gates) Monge 0.0623 / 0.0997 but ellipsoid k_min 0.0626,
   /// sphere k_max 0.0339 (blending a noisier k_min near umbilics widens the smoothed tensors);
