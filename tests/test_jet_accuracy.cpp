@@ -244,6 +244,29 @@ TEST_F(JetAccuracy, NoisyWideRingOptOut) {
   }
 }
 
+TEST_F(JetAccuracy, NoisyQuarticBlendOptIn) {
+  // JetParams::quartic_blend_variance 2: k_min blended with the quartic check's by an
+  // estimated-MSE weight instead of replaced (off by default: it costs the 20k noisy ellipsoid +
+  // 2 % outliers' crest lines, see crest/jet_fit.h). Measured (seed 7), k_min and |e_max|:
+  // Monge 0.1108 -> 0.1042, 0.406 -> 0.397 (the |e_max| bar 0.4 met with it); ellipsoid k_min
+  // 0.0561 -> 0.0561. Asserted: the Monge k_min gain, the ellipsoid within 0.001 of the default,
+  // the Monge |e_max| within measured + ~2 %.
+  crest::CurvatureParams on;
+  on.jet.quartic_blend_variance = 2.0;
+  for (const char* name : {"ellipsoid", "monge"}) {
+    const auto a = run(name, 0.2, 0.02, crest::CurvatureParams{}, nullptr);
+    const auto b = run(name, 0.2, 0.02, on, "(quartic blend)");
+    EXPECT_EQ(b.invalid, 0) << name;
+    EXPECT_LE(b.k_max, a.k_max + 0.001) << name;
+    if (std::string(name) == "monge") {
+      EXPECT_LT(b.k_min, a.k_min - 0.004) << name << ": the blend's gain on k_min";
+      EXPECT_LE(b.e_max, 0.405) << name;
+    } else {
+      EXPECT_LE(b.k_min, a.k_min + 0.001) << name;
+    }
+  }
+}
+
 TEST_F(JetAccuracy, NoisyWithNoiseScaleOptOut) {
   // noisy_scale = Noise (the default before Auto): K from the noise level alone. Robust vs plain
   // least squares measured 1.29x (ellipsoid), 1.02x (Monge).

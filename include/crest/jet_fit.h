@@ -209,8 +209,14 @@ struct JetParams {
   double quartic_debias_max = 1.0;
   double quartic_debias_min = 0.5;
   double quartic_debias_wrap = 1.5;
-  /// On smoothed clouds (noise ratio above smoothing_noise_threshold), k_min is blended with the
-  /// quartic check's by an estimated-MSE weight instead of replaced: l = b2 / (b2 +
+  /// Opt-in (quartic_blend_variance 2 measured; default 0 = off): on smoothed clouds (noise ratio
+  /// above smoothing_noise_threshold), k_min is blended with the quartic check's by an
+  /// estimated-MSE weight instead of replaced. Not the default: with the wide ring for k_min
+  /// (smoothing_wide_neighbors) and the post-pass's shape slope (ExtremalityParams::
+  /// shape_neighbors) it costs the 20k noisy ellipsoid + 2 % outliers' crest lines P 0.972 -> 0.869
+  /// (3 -> 6 lines; test_crest_lines_accuracy asserts 0.9; wrap 0.5 or anisotropy 4 read 0.868)
+  /// and the README demo 14 -> 18 lines, for seed-7 Monge k 0.0567 / 0.1108 -> 0.0563 / 0.1042,
+  /// |e_max| 0.406 -> 0.397 (ellipsoid 0.0411 / 0.0561 -> 0.0412 / 0.0561). The weight: l = b2 / (b2 +
   /// quartic_blend_variance x vn + b4), vn = max(sigma_4^2 - sigma_2^2, sigma_4^2 / 4) the nested
   /// fits' difference variance, b2 = (k_4 - k_2)^2 - vn the quadratic's squared bias, b4 the
   /// quartic's own from its half-sample fit (16 / 9 x its excess squared difference); its
@@ -224,7 +230,7 @@ struct JetParams {
   /// neighbourhood spans a small arc, max(|k_max|, |k_min|) r <= quartic_blend_wrap (r the k_min
   /// refit's radius; without it the README demo data/part_scan.ply went from 16 lines to 20, with it 15).
   /// quartic_blend_variance 0 = off (replacement only).
-  /// Measured (5k, 0.2 x spacing + 2 % box outliers, k_max / k_min, mean of seeds 7, 1, 2;
+  /// Measured before the wide ring and the shape slope (5k, 0.2 x spacing + 2 % box outliers, k_max / k_min, mean of seeds 7, 1, 2;
   /// replacement -> blend): Monge 0.0624 / 0.1068 -> 0.0617 / 0.0988 (seed 7 0.0568 / 0.1108 ->
   /// 0.0564 / 0.1042), ellipsoid 0.0433 / 0.0615 -> 0.0434 / 0.0622, sphere 0.0317 / 0.0384 ->
   /// 0.0317 / 0.0380, torus 0.0347 / 0.0666 -> 0.0347 / 0.0666. Dropped: the blend at every
@@ -234,7 +240,7 @@ struct JetParams {
   /// ellipsoid 0.0629 / 0.0619 (2 chosen: 0.0623 before the wrap gate); keeping the refit's
   /// sigma_k_min at blended points: Monge k_min 0.0958 but ellipsoid 0.0631; wrap gate 0.5 /
   /// 1: part_scan 13 / 18 lines, Monge k_min 0.1014 / 0.1003.
-  double quartic_blend_variance = 2.0;
+  double quartic_blend_variance = 0.0;
   double quartic_blend_anisotropy = 2.0;
   double quartic_blend_residual = 1.3;
   double quartic_blend_wrap = 0.75;
