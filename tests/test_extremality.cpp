@@ -49,6 +49,14 @@ Exact exactField(const std::string& surface, int count, float input_e = std::num
   return x;
 }
 
+// The jets alone (extremality post-pass off) on a sample: the field the post-pass reads.
+crest::CurvatureResult jetsAlone(const crest::SurfaceSamples& s, crest::CurvatureParams cp = {}) {
+  crest::CurvatureInput in;
+  in.points = &s.points;
+  cp.extremality_mode = crest::ExtremalityMode::Off;
+  return crest::computeCurvature(in, cp);
+}
+
 // Signed relative L2 of e against the exact e (same t orientation), over points whose e came
 // from the gradient and that lie farther than `margin` from a patch boundary.
 double signedRel(const Exact& x, const crest::ExtremalityResult& r, bool max_dir, double margin = 0.0) {
@@ -283,17 +291,14 @@ TEST(ExtremalityPipeline, FineRingCutsTheBiasOnNoisyClouds) {
   crest_test::printMetricsHeader();
   for (const auto& c : cases) {
     const crest::SurfaceSamples s = crest_test::seededSamples(c.name, 0.2, 0.02);
-    crest::CurvatureInput in;
-    in.points = &s.points;
     crest::CurvatureParams cp;
-    cp.extremality_mode = crest::ExtremalityMode::Off;
     if (c.smoothing) {
       cp.jet.smoothing_neighbors = 250;
       cp.jet.smoothing_order = 2;
       cp.jet.smoothing_debias = 1.0;
       cp.jet.smoothing_sigma_floor = 0.5;
     }
-    const crest::CurvatureResult r = crest::computeCurvature(in, cp);
+    const crest::CurvatureResult r = jetsAlone(s, cp);
     const bool closed = crest::makeSurface(c.name)->closed();
     crest::CurvatureField a = r.field, b = r.field;
     crest::applyExtremalities(a, crest::estimateExtremalities(s.points, r.field, r.graph, ring));
@@ -328,11 +333,7 @@ TEST(ExtremalityPipeline, ShapeSlopeCutsTheFlankBias) {
   crest_test::printMetricsHeader();
   for (const auto& c : cases) {
     const crest::SurfaceSamples s = crest_test::seededSamples(c.name, 0.2, 0.02);
-    crest::CurvatureInput in;
-    in.points = &s.points;
-    crest::CurvatureParams cp;
-    cp.extremality_mode = crest::ExtremalityMode::Off;
-    const crest::CurvatureResult r = crest::computeCurvature(in, cp);
+    const crest::CurvatureResult r = jetsAlone(s);
     const bool closed = crest::makeSurface(c.name)->closed();
     crest::CurvatureField a = r.field, b = r.field;
     const crest::ExtremalityResult ra = crest::estimateExtremalities(s.points, r.field, r.graph, off);
