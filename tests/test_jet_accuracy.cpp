@@ -226,8 +226,9 @@ TEST_F(JetAccuracy, NoisyWideRingOptOut) {
   // JetParams::smoothing_wide_neighbors 0: the ring selection without the wide ring for s_vv
   // (the default before it). Measured (seed 7), k_max / k_min: ellipsoid 0.0411 / 0.0665, Monge
   // 0.0568 / 0.1108 (with JetParams::quartic_debias_max / _min); the default 0.0411 / 0.0561 and
-  // 0.0567 / 0.1108. Asserted: the opt-out within measured + ~10 %, and the default's k_min
-  // below it on both (the wide ring's gain; seeds 1 and 2 see crest/jet_fit.h).
+  // 0.0567 / 0.1108. Asserted: the opt-out within measured + ~10 %; on the ellipsoid the default's
+  // k_min below it by more than 0.005 (the wide ring's gain, 0.0104 measured; seeds 1 and 2 see
+  // crest/jet_fit.h); on the Monge, where the two differ by 0.0001, the default not worse.
   crest::CurvatureParams off;
   off.jet.smoothing_wide_neighbors = 0;
   off.extremality_mode = crest::ExtremalityMode::Off;  // k only
@@ -239,7 +240,10 @@ TEST_F(JetAccuracy, NoisyWideRingOptOut) {
     const auto b = run(c.name, 0.2, 0.02, on, "(default, k only)");
     EXPECT_LE(a.k_max, c.k_max) << c.name;
     EXPECT_LE(a.k_min, c.k_min) << c.name;
-    EXPECT_LT(b.k_min, a.k_min) << c.name << ": the wide ring's gain on k_min";
+    if (std::string(c.name) == "ellipsoid")
+      EXPECT_LT(b.k_min, a.k_min - 0.005) << c.name << ": the wide ring's gain on k_min";
+    else
+      EXPECT_LE(b.k_min, a.k_min + 0.001) << c.name << ": the wide ring not worse on k_min";
     EXPECT_LE(b.k_max, a.k_max + 0.0005) << c.name;
   }
 }
