@@ -40,6 +40,8 @@ void ExtremalityParams::validate() const {
   req(shape_neighbors >= 0, "shape_neighbors", ">= 0");
   req(shape_sigmas >= 0.0 && std::isfinite(shape_sigmas), "shape_sigmas", ">= 0");
   req(shape_level >= 0.0 && std::isfinite(shape_level), "shape_level", ">= 0");
+  req(shape_bias_sigmas >= 0.0 && std::isfinite(shape_bias_sigmas), "shape_bias_sigmas", ">= 0");
+  req(shape_bias_gap >= 0.0 && std::isfinite(shape_bias_gap), "shape_bias_gap", ">= 0");
 }
 
 const char* toString(ExtremalityMode m) {
@@ -547,6 +549,9 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         ring.s[1][j] = f.s[1];
       }
       double gmax = 0.0, gmin = 0.0;  // slopes in units of 1 / R
+      // ExtremalityParams::shape_bias_sigmas: the ring's e_max slope, its difference from the fine
+      // ring's and the fine slope's noise scale, in units of 1 / R (NaN: no fine slope).
+      double ring_max = std::numeric_limits<double>::quiet_NaN(), ring_fine_max = ring_max, sigma_fine_max = ring_max;
       if (!fine_only) {
         gmax = fitter.fit(ring, 0, params);
         gmin = fitter.fit(ring, 1, params);
@@ -580,6 +585,7 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
           const double w = gf * gf / (gf * gf + c * c);
           return std::isfinite(w) ? (1.0 - w) * g + w * gf : g;
         };
+        if (!fine_only && std::isfinite(fmax) && std::isfinite(smax)) ring_max = gmax, ring_fine_max = gmax - fmax, sigma_fine_max = smax / f;
         gmax = mix(gmax, fmax, smax);
         gmin = mix(gmin, fmin, smin);
       }
@@ -592,15 +598,31 @@ ExtremalityResult estimateExtremalities(const Eigen::Matrix3Xf& points, const Cu
         // e_s where their difference d and the ring's e itself both stand out of e_s's noise.
         double sl[4];
         if (shape_fit.fit(wp, i, found, keys, std::min(m, params.shape_neighbors), tu, tv, 1.0 / R, sl)) {
-          auto toward = [&](double g, double es, double var) {  // g: the ring's slope in units of 1 / R
+          // bias: the second gate's alternative to the level (0 for e_min: the level alone).
+          auto toward = [&](double g, double es, double var, double bias) {  // g: the ring's slope in units of 1 / R
             const double er = g / R, d = es - er;
             const double t2 = params.shape_sigmas * params.shape_sigmas * var;
             const double l2 = params.shape_level * params.shape_level * var, e2 = er * er;
-            const double w = (d * d / (d * d + t2)) * (params.shape_level > 0.0 ? e2 * e2 / (e2 * e2 + l2 * l2) : 1.0);
+            const double level = params.shape_level > 0.0 ? e2 * e2 / (e2 * e2 + l2 * l2) : 1.0;
+            const double w = (d * d / (d * d + t2)) * std::max(level, bias);
             return std::isfinite(w) ? (er + w * d) * R : g;
           };
-          gmax = toward(gmax, sl[0], sl[2]);
-          if (params.shape_min) gmin = toward(gmin, sl[1], sl[3]);
+          // The ring's plane is biased where k bends over it (the bumps' feet: the ring of 24 reads
+          // ~0.15-0.2 x the exact |e| there, the fine ring ~0.6, e_s ~0.85): where the ring's and the
+          // fine ring's slopes differ beyond the fine slope's noise, away from umbilics, and e_s sides
+          // with the fine slope, e_s is taken by the difference weight alone.
+          double bias = 0.0;
+          if (params.shape_bias_sigmas > 0.0 && std::isfinite(ring_fine_max) && ring_fine_max != 0.0 && bu <= 1.0) {
+            const double c = params.shape_bias_sigmas * sigma_fine_max;
+            const double split = ring_fine_max * ring_fine_max / (ring_fine_max * ring_fine_max + c * c);
+            const double u = params.shape_bias_gap * noise;
+            const double off_umbilic = u > 0.0 ? gap * gap / (gap * gap + u * u) : 1.0;
+            // e_s's share of the way from the ring's slope to the fine one, clamped to [0, 1], cubed.
+            const double q = std::clamp((sl[0] * R - ring_max) / (-ring_fine_max), 0.0, 1.0);
+            bias = split * off_umbilic * q * q * q;
+          }
+          gmax = toward(gmax, sl[0], sl[2], std::isfinite(bias) ? bias : 0.0);
+          if (params.shape_min) gmin = toward(gmin, sl[1], sl[3], 0.0);
         }
       }
       // The mix with the input e (input_weight): both are noisy estimates of the same

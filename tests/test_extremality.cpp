@@ -199,6 +199,12 @@ TEST(Extremality, BadParametersThrow) {
   p = {};
   p.shape_level = -1;
   EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.shape_bias_sigmas = -1;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = {};
+  p.shape_bias_gap = std::numeric_limits<double>::infinity();
+  EXPECT_THROW(p.validate(), std::invalid_argument);
   const Eigen::Matrix3Xf fewer = x.s.points.leftCols(100);
   EXPECT_THROW(crest::estimateExtremalities(fewer, x.field, x.graph), std::invalid_argument);
   EXPECT_EQ(crest::extremalityModeFromString("auto"), crest::ExtremalityMode::Auto);
@@ -354,6 +360,45 @@ TEST(ExtremalityPipeline, ShapeSlopeCutsTheFlankBias) {
   const crest::ExtremalityResult ea = crest::estimateExtremalities(x.s.points, x.field, x.graph, off);
   const crest::ExtremalityResult eb = crest::estimateExtremalities(x.s.points, x.field, x.graph);
   EXPECT_TRUE((ea.e_max.array() == eb.e_max.array() || (ea.e_max.array().isNaN() && eb.e_max.array().isNaN())).all());
+}
+
+// The opt-in bias gate of the shape slope (ExtremalityParams::shape_bias_sigmas 2) on the issue-3
+// noisy clouds (5k, 0.2 x spacing + 2 % box outliers, seed 7, default jets), against the default
+// (off): |e_max| relative L2 (sphere: rms |e|) measured Monge 0.4064 -> 0.3855 (the issue-3 bar
+// 0.4 met), ellipsoid 0.1938 -> 0.1938, sphere 0.0388 -> 0.0388. Asserted: Monge under the bar
+// and >= 0.015 better, the others within 1 %, e_min and the sources untouched.
+TEST(ExtremalityPipeline, ShapeBiasGateOptInTakesTheFeet) {
+  crest::ExtremalityParams on;
+  on.shape_bias_sigmas = 2;
+  const struct {
+    const char* name;
+    double e_max;  // limit with the gate
+  } cases[] = {{"monge", 0.395}, {"ellipsoid", 0.21}, {"sphere", 0.043}};
+  crest_test::printMetricsHeader();
+  for (const auto& c : cases) {
+    const crest::SurfaceSamples s = crest_test::seededSamples(c.name, 0.2, 0.02);
+    const crest::CurvatureResult r = jetsAlone(s);
+    const bool closed = crest::makeSurface(c.name)->closed();
+    crest::CurvatureField a = r.field, b = r.field;
+    const crest::ExtremalityResult ra = crest::estimateExtremalities(s.points, r.field, r.graph);
+    const crest::ExtremalityResult rb = crest::estimateExtremalities(s.points, r.field, r.graph, on);
+    crest::applyExtremalities(a, ra);
+    crest::applyExtremalities(b, rb);
+    const auto ma = crest_test::evaluateField(s, a, closed, 0.15), mb = crest_test::evaluateField(s, b, closed, 0.15);
+    crest_test::printMetrics(std::string(c.name) + " noisy, default", ma);
+    crest_test::printMetrics(std::string(c.name) + " noisy, bias gate", mb);
+    EXPECT_LE(mb.e_max, c.e_max) << c.name;
+    if (std::string(c.name) == "monge") {
+      EXPECT_LE(mb.e_max, 0.4) << "issue-3 bar";
+      EXPECT_LE(mb.e_max, ma.e_max - 0.015);
+    } else {
+      EXPECT_LE(mb.e_max, 1.01 * ma.e_max) << c.name;
+    }
+    EXPECT_LE(mb.e_abs_max, 1.1 * ma.e_abs_max) << c.name;  // also false for inf / NaN
+    EXPECT_EQ(ra.source, rb.source) << c.name;
+    EXPECT_TRUE((ra.e_min.array() == rb.e_min.array() || (ra.e_min.array().isNaN() && rb.e_min.array().isNaN())).all())
+        << c.name;
+  }
 }
 
 // Clean clouds: Auto leaves the jets' e alone, bit for bit (clean bars are met by the jets).

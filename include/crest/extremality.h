@@ -317,6 +317,58 @@ struct ExtremalityParams {
   double shape_sigmas = 4.0;
   double shape_level = 7.0;
   bool shape_min = false;
+  /// Opt-in (0 = off, the default; 2 measured below): a second way through the level gate of
+  /// e_max's shape slope. The level factor above is replaced by the larger of it and
+  ///   b = D^2 / (D^2 + (shape_bias_sigmas sigma_f / R_f)^2) x gap^2 / (gap^2 + (shape_bias_gap
+  ///       hypot(sigma_k))^2) x clamp((e_s - e_ring) / (e_fine - e_ring), 0, 1)^3,
+  /// D = e_ring - e_fine the ring's e_max slope minus the fine ring's (before their mix), sigma_f /
+  /// R_f the fine slope's noise scale (fine_sigmas' scale), gap = k_max - k_min of p; only where
+  /// the bending ellipse does not cut the ring along t_max (|k_max| R <= bend_limit). Where the two
+  /// rings' slopes differ beyond the fine slope's noise the ring's plane is biased (k bends over
+  /// it); if p is also away from an umbilic and e_s sides with the fine slope, e_s is taken by the
+  /// difference weight alone. Why: on the 5k Monge bumps (seed 7) the feet (1.6-2.2 bump widths
+  /// from the centres) read 0.14 x the exact |e_max| on the ring of 24, 0.68 on the fine ring, 0.90
+  /// from e_s and 0.79 in the result (1.2-1.6: 0.42 / 0.85 / 0.88 / 0.81): the level factor, on the
+  /// shrunk e_ring, holds e_s back exactly where the ring is worst. The flat parts and the tops,
+  /// where e_s is noise (its error there 2.4-2.7 x its predicted sd at 5k and at 20k), fail b's
+  /// gap and split factors and keep the level gate.
+  /// Where the error sat (5k Monge, seed 7, share of the squared relative error 0.165, by distance
+  /// from the nearest bump centre in bump widths): < 0.4 0.039, 0.4-0.8 0.025, 0.8-1.2 0.026,
+  /// 1.2-1.6 0.038, 1.6-2.2 0.033, beyond 0.004; e_s alone would read 0.196 / 0.094 / 0.037 /
+  /// 0.033 / 0.025 / 0.007 there.
+  /// Measured with 2 (5k, 0.2 x spacing + 2 % box outliers; |e_max| relative L2, mean of seeds 7, 1,
+  /// 2 [seed 7]; off -> 2): Monge 0.422 [0.406] -> 0.394 [0.386] (seeds 3, 4, 5: 0.425 -> 0.401),
+  /// ellipsoid 0.205 / 0.249, sphere rms |e| 0.035 and torus 0.371 / 0.271 unchanged (to 0.001);
+  /// 20k (seeds 1, 7) Monge 0.411 -> 0.413, ellipsoid 0.163, sphere 0.090 -> 0.091. Crest lines:
+  /// data/part_scan.ply 14 lines (11 / 3, length 20.13) unchanged, 20k noisy ellipsoid 1.000 /
+  /// 1.000, Monge 0.984 / 0.844 and Monge + 2 % outliers 0.962 / 0.880 unchanged, but the 20k
+  /// ellipsoid + 2 % outliers P / R 0.972 / 0.985 -> 0.869 / 0.985 (3 -> 6 lines; the test asserts
+  /// P 0.9): three short ridges through outliers ~0.4 off the surface, near (1.3, -1.1, 0.25). That
+  /// case is on a knife edge: adding uniform noise of +-0.01 to the default's e_max of the surface
+  /// samples (the fields' own |e| error is ~0.2-0.5) gives the same 6 lines in 2 of 3 draws
+  /// (+-0.03: 3 of 3), and the quartic blend (JetParams::quartic_blend_variance) made the same
+  /// lines (P 0.869); none of the changed samples lies within 1.0 of them. So it stays opt-in until
+  /// the extraction stops linking through outliers' edges.
+  /// Measured and dropped on the way (same cases; 5k 3-seed Monge [seed 7] / 20k Monge; without the
+  /// bending condition): b as above 0.396 [0.388] / 0.415 but part_scan 17 lines (14 / 3; with
+  /// shape_bias_gap 4: 14, length 19.80; shape_bias_sigmas 3-4: 15); the condition "no normal_limit
+  /// cut in the ring" in place of the bending one 0.395 [0.387], part_scan 13 (10 / 3); b without
+  /// the agreement factor 0.397 / 0.422 (squared 0.396 / 0.416); without it and the gap factor
+  /// 0.393 / 0.426, the 20k sphere 0.090 -> 0.101; in place of the level, b's split on the ring's
+  /// bias estimate (1 - the fine weight) D against e_s's sd: 0.388-0.395 / 0.443-0.489; that alone
+  /// as the weight, without the difference weight: 0.399-0.418 / 0.42-0.65.
+  /// The noise model (the brief's lead: neighbouring fits' errors are correlated, so the slopes'
+  /// predicted noise is low): measured on flat samples (exact |e| < 0.3), e_s's error is 2.4-2.7 x
+  /// its predicted sd on the Monge at 5k and 2.4 at 20k, 1.6-1.7 / 2.3-2.4 on the sphere, 1.0-2.1 /
+  /// 2.5-3.0 on the ellipsoid; the fine slope's 0.9-1.1 / 0.75-0.85 x sigma_f / R_f on the Monge,
+  /// 0.5 / 0.55 on the sphere. On the Monge the factor does not move with the density, so a
+  /// calibrated sd rescales shape_sigmas and shape_level and no more: a factor from the cloud's
+  /// median |e_s - e_ring| / sd (2.3 at 5k, 2.1 at 20k, wrong way) read 0.461 / 0.413. What moves
+  /// is the ring's bias (the ring of 24 is a bump wide at 5k, 0.66 of one at 20k): the weights'
+  /// grid (shape_sigmas 2-8, shape_level 0-10) stays at >= 0.399 [>= 0.404] at 5k, and fine_sigmas
+  /// 3 / 6 trade 5k 0.414 / 0.442 against 20k 0.452 / 0.382.
+  double shape_bias_sigmas = 0.0;
+  double shape_bias_gap = 1.0;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
 };
