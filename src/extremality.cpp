@@ -333,14 +333,10 @@ class ShapeSlope {
       std::nth_element(dev_.begin(), dev_.begin() + n / 2, dev_.end());
       med[a] = dev_[n / 2];
       for (double& z : dev_) z = std::abs(z - med[a]);
-      std::nth_element(dev_.begin(), dev_.begin() + n / 2, dev_.end());
-      lim[a] = dev_[n / 2] > 0.0 ? 12.0 * 1.4826 * dev_[n / 2] : std::numeric_limits<double>::infinity();
+      const double mad = median(dev_, mad_hint_[a], band_);
+      lim[a] = mad > 0.0 ? 12.0 * 1.4826 * mad : std::numeric_limits<double>::infinity();
     }
-    double floor = 0.0;
-    if (!sg_.empty()) {
-      std::nth_element(sg_.begin(), sg_.begin() + sg_.size() / 2, sg_.end());
-      floor = 0.5 * sg_[sg_.size() / 2];
-    }
+    const double floor = sg_.empty() ? 0.0 : 0.5 * median(sg_, sg_hint_, band_);
     const double scale = 1.0 / (h * inv_R);  // ring units (1 / R) to units of h
     double N[M][M] = {}, B[M][2] = {};
     double r[M];
@@ -383,7 +379,10 @@ class ShapeSlope {
     double u, v, d2, k1, k2, suu, svv, s;
   };
   std::vector<Row> rows_;
-  std::vector<double> sg_, dev_;
+  std::vector<double> sg_, dev_, band_;
+  // The medians of the positive |deviations| and sigmas from a band around the thread's previous
+  // ring's (the same values as nth_element's pick, whatever the hint: same bits, ~1.1x the pass).
+  double mad_hint_[2] = {0.0, 0.0}, sg_hint_ = 0.0;
 };
 
 }  // namespace
