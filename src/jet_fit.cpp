@@ -876,9 +876,10 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           continue;
         }
         if (pass && wide_pass) {
-          // s_vv pulled toward the wide ring's by d t / (t + d^2), d their difference, t =
-          // smoothing_wide_sigmas^2 x this level's variance of its centre value (sandwich, the
-          // fits independent with variance s^2 / 2 per component).
+          // s_vv (and s_uu, s_uv: JetParams::smoothing_wide_all_components) pulled toward the
+          // wide ring's by d t / (t + d^2), d their difference, t = smoothing_wide_sigmas^2 x this
+          // level's variance of its centre value (sandwich, the fits independent with variance
+          // s^2 / 2 per component).
           const int nc = order == 0 ? 1 : order == 1 ? 3 : order == 2 ? 6 : 10;
           Eigen::MatrixXd B = Eigen::MatrixXd::Zero(nc, nc);
           for (const Row& row : rows) B.noalias() += (0.5 * row.w * row.w * row.s * row.s) * row.q.head(nc) * row.q.head(nc).transpose();
@@ -887,8 +888,16 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
           const Eigen::VectorXd z = Nn.ldlt().solve(e0);
           const double t = prm.smoothing_wide_sigmas * prm.smoothing_wide_sigmas * z.dot(B * z);
-          const double d = Swide(1, 1) - S2(1, 1);
-          if (std::isfinite(t) && t > 0.0) S2(1, 1) += d * t / (t + d * d);
+          if (std::isfinite(t) && t > 0.0) {
+            const double d = Swide(1, 1) - S2(1, 1);
+            S2(1, 1) += d * t / (t + d * d);
+            if (prm.smoothing_wide_all_components) {
+              const double du = Swide(0, 0) - S2(0, 0), duv = Swide(0, 1) - S2(0, 1);
+              S2(0, 0) += du * t / (t + du * du);
+              S2(0, 1) += duv * t / (t + duv * duv);
+              S2(1, 0) = S2(0, 1);
+            }
+          }
           done = true;
           break;
         }

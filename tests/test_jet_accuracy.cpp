@@ -223,11 +223,13 @@ TEST_F(JetAccuracy, NoisyQuadraticSmoothingOptIn) {
 }
 
 TEST_F(JetAccuracy, NoisyWideRingOptOut) {
-  // JetParams::smoothing_wide_neighbors 0: the ring selection without the wide ring for s_vv
-  // (the default before it). Measured (seed 7), k_max / k_min: ellipsoid 0.0411 / 0.0665, Monge
-  // 0.0568 / 0.1108 (with JetParams::quartic_debias_max / _min); the default 0.0411 / 0.0561 and
-  // 0.0567 / 0.1108. Asserted: the opt-out within measured + ~10 %, and the default's k_min
-  // below it on both (the wide ring's gain; seeds 1 and 2 see crest/jet_fit.h).
+  // JetParams::smoothing_wide_neighbors 0: the ring selection without the wide ring (the
+  // default before it). Measured (seed 7), k_max / k_min: ellipsoid 0.0411 / 0.0665, Monge
+  // 0.0568 / 0.1108 (with JetParams::quartic_debias_max / _min); the default 0.0415 / 0.0559 and
+  // 0.0547 / 0.1108. Asserted: the opt-out within measured + ~10 %, the default's k_min below it
+  // on the ellipsoid (the wide ring's gain; seeds 1 and 2 see crest/jet_fit.h) and not above it
+  // on the Monge (0.11077 vs 0.11083: no gain there), k_max within 0.001 (the ellipsoid's
+  // 0.0411 -> 0.0415 is JetParams::smoothing_wide_all_components).
   crest::CurvatureParams off;
   off.jet.smoothing_wide_neighbors = 0;
   off.extremality_mode = crest::ExtremalityMode::Off;  // k only
@@ -239,8 +241,30 @@ TEST_F(JetAccuracy, NoisyWideRingOptOut) {
     const auto b = run(c.name, 0.2, 0.02, on, "(default, k only)");
     EXPECT_LE(a.k_max, c.k_max) << c.name;
     EXPECT_LE(a.k_min, c.k_min) << c.name;
-    EXPECT_LT(b.k_min, a.k_min) << c.name << ": the wide ring's gain on k_min";
-    EXPECT_LE(b.k_max, a.k_max + 0.0005) << c.name;
+    if (std::string(c.name) == "ellipsoid")
+      EXPECT_LT(b.k_min, a.k_min - 0.005) << c.name << ": the wide ring's gain on k_min";
+    else
+      EXPECT_LE(b.k_min, a.k_min + 0.0005) << c.name;
+    EXPECT_LE(b.k_max, a.k_max + 0.001) << c.name;
+  }
+}
+
+TEST_F(JetAccuracy, NoisyWideRingAllComponentsOptOut) {
+  // JetParams::smoothing_wide_all_components false: only s_vv pulled toward the wide ring (the
+  // default before). Measured (seed 7), k_max / k_min, s_vv only -> the default: ellipsoid
+  // 0.0411 / 0.0561 -> 0.0415 / 0.0559, Monge 0.0567 / 0.1108 -> 0.0547 / 0.1108, sphere 0.0321 /
+  // 0.0335 -> 0.0245 / 0.0316. Asserted: the Monge and sphere k_max gains, the rest within 0.001.
+  crest::CurvatureParams off;
+  off.jet.smoothing_wide_all_components = false;
+  off.extremality_mode = crest::ExtremalityMode::Off;  // k only
+  crest::CurvatureParams on;
+  on.extremality_mode = crest::ExtremalityMode::Off;
+  const struct { const char* name; double gain; } cases[] = {{"ellipsoid", -0.001}, {"monge", 0.001}, {"sphere", 0.005}};
+  for (const auto& c : cases) {
+    const auto a = run(c.name, 0.2, 0.02, off, "(s_vv only)");
+    const auto b = run(c.name, 0.2, 0.02, on, "(default, k only)");
+    EXPECT_LT(b.k_max, a.k_max - c.gain) << c.name;
+    EXPECT_LE(b.k_min, a.k_min + 0.001) << c.name;
   }
 }
 
@@ -397,7 +421,11 @@ TEST(JetSigma, PredictedSigmaMatchesMeasuredSpread) {
       const int n = sigmaRatio(surface, std::string(surface) == "sphere", path ? cs : def,
                                path ? "fits" : "default", ratio);
       EXPECT_GT(n, 4000) << surface;
-      const double lo = path ? 0.8 : 0.42, hi = path ? 1.3 : 1.0;
+      // The default path's lower bound: the smoothed field's spread over the fits' sigma_k (which
+      // stays theirs, an upper bound). Pulling s_uu and s_uv toward the wide ring too
+      // (JetParams::smoothing_wide_all_components) took it from 0.474 (cylinder k_max) and 0.470 /
+      // 0.446 (sphere) to 0.386 and 0.383 / 0.387.
+      const double lo = path ? 0.8 : 0.35, hi = path ? 1.3 : 1.0;
       for (int a = 0; a < 2; ++a) {
         EXPECT_GT(ratio[a], lo) << surface << " path " << path << (a ? " k_min" : " k_max");
         EXPECT_LT(ratio[a], hi) << surface << " path " << path << (a ? " k_min" : " k_max");

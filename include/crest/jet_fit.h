@@ -438,6 +438,20 @@ struct JetParams {
   int smoothing_wide_order = 3;
   double smoothing_wide_sigmas = 3.0;
   double smoothing_wide_step = 0.5;
+  /// Where the wide ring passes, s_uu and s_uv are pulled toward its values as s_vv is (the
+  /// same t; false = s_vv only, the default before). Measured (5k, 0.2 x spacing + 2 % box
+  /// outliers, k_max / k_min, mean of seeds 7, 1, 2; seed 7 in brackets), s_vv only -> all three:
+  /// ellipsoid 0.0433 / 0.0534 (0.0411 / 0.0561) -> 0.0442 / 0.0533 (0.0415 / 0.0559), Monge
+  /// 0.0622 / 0.1067 (0.0567 / 0.1107) -> 0.0599 / 0.1067 (0.0547 / 0.1108), sphere 0.0309 /
+  /// 0.0322 -> 0.0236 / 0.0303, torus 0.0347 / 0.0631 -> 0.0324 / 0.0632. s_uu's own sigmas
+  /// (s_uv and s_vv at 3) 1 / 2 / 4: ellipsoid k_max 0.0434 / 0.0437 / 0.0448, Monge 0.0617 /
+  /// 0.0607 / 0.0593, sphere 0.0284 / 0.0259 / 0.0216, torus 0.0340 / 0.0331 / 0.0319.
+  /// |e_max| (3 seeds) Monge 0.422 -> 0.412, torus (rms x R^2 basis) 0.371 -> 0.345. 20k crest
+  /// lines (tests/test_crest_lines_accuracy) P / R: noisy ellipsoid 1.000 / 1.000 -> 1.000 /
+  /// 0.994, + 2 % outliers 0.972 / 0.985 -> 0.973 / 0.985, noisy Monge 0.984 / 0.844 -> 0.973 /
+  /// 0.834, + 2 % outliers 0.962 / 0.880 -> 0.952 / 0.867; README demo 14 lines, unchanged.
+  /// Cost: none measurable (the same t, two more shrinks).
+  bool smoothing_wide_all_components = true;
   /// Fits whose scaled Vandermonde matrix has a larger condition number are IllConditioned.
   double max_condition = 1e7;
 
