@@ -619,6 +619,9 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
   std::vector<char> ok(n);
   for (int i = 0; i < n; ++i) ok[i] = field.valid(i);
   const int nt = detail::resolveThreads(threads);
+  // The regression's matrices: at most 10 x 10 (the cubic), on the stack.
+  using MatN = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 10, 10>;
+  using VecN = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 10, 1>;
 #pragma omp parallel num_threads(nt)
   {
     RingGatherer gather(n);
@@ -778,10 +781,10 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           C.setZero();
           order = std::min(max_order, 3);
           for (; order >= 0; --order) {
-            const int nc = order == 0 ? 1 : order == 1 ? 3 : order == 2 ? 6 : 10;
+            const int nc = detail::jetCoeffCount(order);  // order in [0, 3] here
             if (count < 2 * nc) continue;
-            const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
-            const Eigen::LDLT<Eigen::MatrixXd> ldlt(Nn);
+            const MatN Nn = N.topLeftCorner(nc, nc);
+            const Eigen::LDLT<MatN> ldlt(Nn);
             if (ldlt.info() != Eigen::Success || !(ldlt.rcond() > 1e-8)) continue;
             C.topRows(nc) = ldlt.solve(R.topRows(nc));
             break;
@@ -880,13 +883,14 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           // wide ring's by d t / (t + d^2), d their difference, t = smoothing_wide_sigmas^2 x this
           // level's variance of its centre value (sandwich, the fits independent with variance
           // s^2 / 2 per component).
-          const int nc = order == 0 ? 1 : order == 1 ? 3 : order == 2 ? 6 : 10;
-          Eigen::MatrixXd B = Eigen::MatrixXd::Zero(nc, nc);
+          // order -1 (solve fell back to the weighted mean) reads the whole 10 x 10 block.
+          const int nc = order >= 0 ? detail::jetCoeffCount(order) : 10;
+          MatN B = MatN::Zero(nc, nc);
           for (const Row& row : rows) B.noalias() += (0.5 * row.w * row.w * row.s * row.s) * row.q.head(nc) * row.q.head(nc).transpose();
-          Eigen::VectorXd e0 = Eigen::VectorXd::Zero(nc);
+          VecN e0 = VecN::Zero(nc);
           e0[0] = 1.0;
-          const Eigen::MatrixXd Nn = N.topLeftCorner(nc, nc);
-          const Eigen::VectorXd z = Nn.ldlt().solve(e0);
+          const MatN Nn = N.topLeftCorner(nc, nc);
+          const VecN z = Nn.ldlt().solve(e0);
           const double t = prm.smoothing_wide_sigmas * prm.smoothing_wide_sigmas * z.dot(B * z);
           if (std::isfinite(t) && t > 0.0) {
             const double d = Swide(1, 1) - S2(1, 1);
