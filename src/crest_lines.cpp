@@ -32,7 +32,6 @@ void CrestLineParams::validate() const {
   };
   req(dominance >= 1.0f, "dominance", ">= 1");
   req(min_edge_cos >= 0.0f && min_edge_cos < 1.0f, "min_edge_cos", "in [0, 1)");
-  req(max_edge_ratio == 0.0f || max_edge_ratio >= 1.0f, "max_edge_ratio", "0 or >= 1");
   req(umbilic_ratio >= 0.0f && umbilic_ratio < 1.0f, "umbilic_ratio", "in [0, 1)");
   req(e_from_k_rings >= 0 && e_from_k_rings <= 4, "e_from_k_rings", "in [0, 4]");
   req(e_noise_tolerance >= 0.0f, "e_noise_tolerance", ">= 0");
@@ -440,7 +439,6 @@ CrestLines extractCrestLines(const Eigen::Matrix3Xf& points, const NeighborGraph
 
   rep.parameters = {{"dominance", params.dominance},
                     {"min_edge_cos", params.min_edge_cos},
-                    {"max_edge_ratio", params.max_edge_ratio},
                     {"umbilic_ratio", params.umbilic_ratio},
                     {"e_from_k_rings", params.e_from_k_rings},
                     {"e_noise_tolerance", params.e_noise_tolerance},

@@ -477,25 +477,6 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
   }
   const CurvatureField& f = rework ? reworked : field;
 
-  // Squared edge-length limit per point: max_edge_ratio x its median edge length, squared (inf
-  // when off). An edge is crossed only if it is within the limits of both of its ends.
-  std::vector<float> edge_lim2(n, std::numeric_limits<float>::infinity());
-  if (params.max_edge_ratio > 0.0f) {
-    const float r2 = params.max_edge_ratio * params.max_edge_ratio;
-#pragma omp parallel num_threads(threads)
-    {
-      std::vector<float> d2;
-#pragma omp for schedule(static)
-      for (int p = 0; p < n; ++p) {
-        const int d = graph.degree(p);
-        if (d == 0) continue;
-        d2.assign(graph.sqDistBegin(p), graph.sqDistBegin(p) + d);  // a caller's graph need not be sorted
-        std::nth_element(d2.begin(), d2.begin() + d / 2, d2.end());
-        edge_lim2[p] = r2 * d2[d / 2];
-      }
-    }
-  }
-
   // ---- crossings, chunk by chunk
   const int chunks = (n + kChunk - 1) / kChunk;
   std::vector<std::vector<Crossing>> found(chunks);
@@ -510,8 +491,6 @@ CrestPoints findCrestPoints(const Eigen::Matrix3Xf& points, const NeighborGraph&
         for (const int* it = graph.begin(p); it != graph.end(p); ++it) {
           const int q = *it;
           if (q <= p || !f.valid(q)) continue;
-          const float l2 = graph.sqDistBegin(p)[it - graph.begin(p)];
-          if (l2 > edge_lim2[p] || l2 > edge_lim2[q]) continue;
           const float w = detail::crestCrossing(ep, endOf(points, f, q, ridge), ridge, params.dominance,
                                                 params.min_edge_cos, params.umbilic_ratio);
           if (w >= 0.0f) found[c].push_back({p, q, w, ridge ? CrestType::Ridge : CrestType::Valley});

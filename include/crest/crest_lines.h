@@ -48,10 +48,6 @@ struct CrestLineParams {
   // ---- crest points (zero crossings on graph edges)
   float dominance = 1.0f;       ///< ridge: k_max > dominance |k_min| at both ends (valley mirrored); >= 1
   float min_edge_cos = 0.2f;    ///< skip edges with |cos(edge, t_p)| below this (nearly orthogonal to t)
-  float max_edge_ratio = 3.0f;  ///< skip edges longer than this x the shorter of their two ends' median
-                                ///< edge lengths (0 = off): an outlier off the surface joins the graph
-                                ///< only through its own long kNN edges, and a crossing interpolated
-                                ///< along one lies off the surface
   float umbilic_ratio = 0.1f;   ///< skip ends with |k_max - k_min| < ratio (|k_max| + |k_min|):
                                 ///< near umbilics t and e are undefined
   int e_from_k_rings = 0;       ///< > 0: e re-estimated as the least-squares gradient of k along t
