@@ -98,6 +98,7 @@ void JetParams::validate() const {
   if (!(quartic_blend_anisotropy >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_anisotropy must be >= 0");
   if (!(quartic_blend_residual >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_residual must be >= 0");
   if (!(quartic_blend_wrap >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_wrap must be >= 0");
+  if (!(refit_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.refit_outlier_cut must be >= 0");
   if (!(bias_kappa_radius >= 0.0)) throw std::invalid_argument("JetParams.bias_kappa_radius must be >= 0");
   if (!(bias_min_ratio >= 1.0)) throw std::invalid_argument("JetParams.bias_min_ratio must be >= 1");
   if (!(bias_sigma_factor >= 0.0)) throw std::invalid_argument("JetParams.bias_sigma_factor must be >= 0");
@@ -1083,6 +1084,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // JetParams::smoothing_debias: the radius of the fit each principal curvature comes from.
   const bool smooth = curv && prm.smoothing_neighbors > 0 && cloud_noise > prm.smoothing_noise_threshold;
   std::vector<float> fit_radius(smooth && prm.smoothing_debias > 0.0 ? 2 * std::size_t(n) : 0, 0.0f);
+  // JetParams::refit_outlier_cut: points their own refit rejects (invalidated after the smoothing).
+  std::vector<char> rejected(smooth && prm.refit_outlier_cut > 0.0 ? std::size_t(n) : 0, 0);
   forEachPoint(points, normal_guess, graph, nullptr, threads, only ? refit_order : order, progress, f1, 1.0,
                [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
@@ -1153,6 +1156,9 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     detail::JetCore jk = circleCorrected(f.ws, f.z0, n1, f.p, f.fitPrefix(n1, pk, false), pk);
     if (jk.quality != EstimateQuality::Ok) return;
     storeFit(out, i, jk);
+    // p lies at the frame's origin: the fitted height there, c_0 (scaled units), is p's own
+    // residual against its refit.
+    if (!rejected.empty() && std::abs(jk.fit.c[0]) > prm.refit_outlier_cut * jk.fit.scale) rejected[i] = 1;
     const Eigen::Vector3d t_max = out.t_max.col(i).cast<double>(), t_min = out.t_min.col(i).cast<double>();
     int na[2] = {n1, n1};  // samples of the fit each principal curvature comes from
     if (K2 > K1) {
@@ -1229,6 +1235,10 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   if (smooth)
     smoothShapeOperators(points, graph, field, prm, fit_radius.empty() ? nullptr : &fit_radius, threads,
                          only ? &in_only : nullptr);
+  // After the smoothing, which reads the rejected points' fits like any other (their fits are
+  // of the surface around them; only their position is off it).
+  for (std::size_t i = 0; i < rejected.size(); ++i)
+    if (rejected[i]) field.invalidate(static_cast<int>(i), EstimateQuality::FitFailed);
   return finish();
 }
 

@@ -244,6 +244,13 @@ struct JetParams {
   double quartic_blend_anisotropy = 2.0;
   double quartic_blend_residual = 1.3;
   double quartic_blend_wrap = 0.75;
+  /// On smoothed clouds (noise ratio above smoothing_noise_threshold; 0 = off): a point whose
+  /// own sample lies more than refit_outlier_cut robust residual scales off its curvature refit
+  /// (|c_0| > cut x scale: its robust fit rejects it, Tukey's weight is 0 past 4.685) is
+  /// invalidated (FitFailed) after the smoothing, which still reads its fit. Its fit is that of
+  /// the surface beside it, but crest lines are drawn through the point itself, and box outliers
+  /// link into lines in the air.
+  double refit_outlier_cut = 6.0;
   /// curvature_scale: bias correction of the refits' k (0 = off), on clouds whose noise ratio
   /// (that of noisy_scale Auto, ~ sigma / spacing) is at most bias_noise_threshold, where the
   /// refits' k errors are mostly bias (the complement of the smoothing below). The quadratic
