@@ -97,6 +97,7 @@ void JetParams::validate() const {
   if (!(quartic_blend_variance >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_variance must be >= 0");
   if (!(quartic_blend_anisotropy >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_anisotropy must be >= 0");
   if (!(quartic_blend_residual >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_residual must be >= 0");
+  if (!(quartic_blend_gate >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_gate must be >= 0");
   if (!(quartic_blend_wrap >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_wrap must be >= 0");
   if (!(refit_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.refit_outlier_cut must be >= 0");
   if (!(bias_kappa_radius >= 0.0)) throw std::invalid_argument("JetParams.bias_kappa_radius must be >= 0");
@@ -450,7 +451,7 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
   bool take[2], any = false;
   // The blend's gate: distinct principal curvatures (near an umbilic a noisier k_min widens the
   // smoothed tensors' spread, the sphere's k_max 0.0317 -> 0.034 without it) and a difference
-  // larger than its own sigma (nested fits: sigma_4^2 - sigma_2^2).
+  // larger than quartic_blend_gate x its own sigma (nested fits: sigma_4^2 - sigma_2^2).
   bool blend = refit_spread > 0.0 && params.quartic_blend_variance > 0.0 &&
                out.k_max[i] - out.k_min[i] >
                    params.quartic_blend_anisotropy * std::hypot(out.sigma_k_max[i], out.sigma_k_min[i]);
@@ -461,7 +462,7 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
     const bool ok = std::isfinite(k4[a]) && std::isfinite(s4[a]);
     if (a == 1 && blend) {
       vn = std::max(s4[1] * s4[1] - double(*ss[1]) * *ss[1], 0.25 * s4[1] * s4[1]);
-      blend = ok && d * d > vn;
+      blend = ok && d * d > params.quartic_blend_gate * params.quartic_blend_gate * vn;
     }
     take[a] = ok && (a == 1 && blend ? true : d * d > params.quartic_gate * params.quartic_gate * s4[a] * s4[a]);
     any |= take[a];

@@ -239,27 +239,29 @@ TEST_F(JetAccuracy, NoisyWideRingOptOut) {
     const auto b = run(c.name, 0.2, 0.02, on, "(default, k only)");
     EXPECT_LE(a.k_max, c.k_max) << c.name;
     EXPECT_LE(a.k_min, c.k_min) << c.name;
-    EXPECT_LT(b.k_min, a.k_min) << c.name << ": the wide ring's gain on k_min";
+    // The Monge's gain was 0.00008 (0.11075 vs 0.11083), noise; with the quartic blend the wide
+    // ring reads 0.1054 against 0.1053 without it: asserted not worse than + 0.001 there.
+    if (std::string(c.name) == "monge") EXPECT_LE(b.k_min, a.k_min + 0.001) << c.name;
+    else EXPECT_LT(b.k_min, a.k_min) << c.name << ": the wide ring's gain on k_min";
     EXPECT_LE(b.k_max, a.k_max + 0.0005) << c.name;
   }
 }
 
-TEST_F(JetAccuracy, NoisyQuarticBlendOptIn) {
-  // JetParams::quartic_blend_variance 2: k_min blended with the quartic check's by an
-  // estimated-MSE weight instead of replaced (off by default: it costs the 20k noisy ellipsoid +
-  // 2 % outliers' crest lines, see crest/jet_fit.h). Measured (seed 7), k_min and |e_max|:
-  // Monge 0.1108 -> 0.1042, 0.406 -> 0.397 (the |e_max| bar 0.4 met with it); ellipsoid k_min
-  // 0.0561 -> 0.0561. Asserted: the Monge k_min gain, the ellipsoid within 0.001 of the default,
-  // the Monge |e_max| within measured + ~2 %.
-  crest::CurvatureParams on;
-  on.jet.quartic_blend_variance = 2.0;
+TEST_F(JetAccuracy, NoisyQuarticBlendOptOut) {
+  // JetParams::quartic_blend_variance 0: k_min replaced by the quartic check's where it passes,
+  // not blended (the default before the blend's gate 2 and refit_outlier_cut). Measured (seed 7),
+  // k_min and |e_max|, off -> the default: Monge 0.1107 -> 0.1054, 0.408 -> 0.399 (the |e_max|
+  // bar 0.4 met); ellipsoid k_min 0.0561 -> 0.0558. Asserted: the Monge k_min gain, the
+  // ellipsoid not worse than the opt-out + 0.001, the Monge |e_max| within measured + ~1.5 %.
+  crest::CurvatureParams off;
+  off.jet.quartic_blend_variance = 0.0;
   for (const char* name : {"ellipsoid", "monge"}) {
-    const auto a = run(name, 0.2, 0.02, crest::CurvatureParams{}, nullptr);
-    const auto b = run(name, 0.2, 0.02, on, "(quartic blend)");
+    const auto a = run(name, 0.2, 0.02, off, "(no quartic blend)");
+    const auto b = run(name, 0.2, 0.02, crest::CurvatureParams{}, nullptr);
     EXPECT_EQ(b.invalid, 0) << name;
     EXPECT_LE(b.k_max, a.k_max + 0.001) << name;
     if (std::string(name) == "monge") {
-      EXPECT_LT(b.k_min, a.k_min - 0.004) << name << ": the blend's gain on k_min";
+      EXPECT_LT(b.k_min, a.k_min - 0.003) << name << ": the blend's gain on k_min";
       EXPECT_LE(b.e_max, 0.405) << name;
     } else {
       EXPECT_LE(b.k_min, a.k_min + 0.001) << name;

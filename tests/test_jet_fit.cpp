@@ -287,11 +287,12 @@ TEST(JetFit, ParamsValidate) {
   for (double crest::JetParams::*f :
        {&crest::JetParams::quartic_debias_max, &crest::JetParams::quartic_debias_min, &crest::JetParams::quartic_debias_wrap,
         &crest::JetParams::quartic_blend_variance, &crest::JetParams::quartic_blend_anisotropy,
-        &crest::JetParams::quartic_blend_residual, &crest::JetParams::quartic_blend_wrap}) {
+        &crest::JetParams::quartic_blend_residual, &crest::JetParams::quartic_blend_wrap,
+        &crest::JetParams::quartic_blend_gate, &crest::JetParams::refit_outlier_cut}) {
     crest::JetParams q;
     q.*f = -0.1;
     EXPECT_THROW(q.validate(), std::invalid_argument);
-    q.*f = 0.0;  // 0: the behaviour before (no de-biasing where the quartic check replaced k; no k_min blend)
+    q.*f = 0.0;  // 0: the behaviour before (no de-biasing where the quartic check replaced k; no k_min blend; no outlier rejection)
     EXPECT_NO_THROW(q.validate());
   }
   for (auto set : {+[](crest::JetParams& q) { q.smoothing_order = 4; }, +[](crest::JetParams& q) { q.smoothing_wide_neighbors = -1; },

@@ -209,14 +209,25 @@ struct JetParams {
   double quartic_debias_max = 1.0;
   double quartic_debias_min = 0.5;
   double quartic_debias_wrap = 1.5;
-  /// Opt-in (quartic_blend_variance 2 measured; default 0 = off): on smoothed clouds (noise ratio
-  /// above smoothing_noise_threshold), k_min is blended with the quartic check's by an
-  /// estimated-MSE weight instead of replaced. Not the default: with the wide ring for k_min
-  /// (smoothing_wide_neighbors) and the post-pass's shape slope (ExtremalityParams::
-  /// shape_neighbors) it costs the 20k noisy ellipsoid + 2 % outliers' crest lines P 0.972 -> 0.869
-  /// (3 -> 6 lines; test_crest_lines_accuracy asserts 0.9; wrap 0.5 or anisotropy 4 read 0.868)
-  /// and the README demo 14 -> 18 lines, for seed-7 Monge k 0.0567 / 0.1108 -> 0.0563 / 0.1042,
-  /// |e_max| 0.406 -> 0.397 (ellipsoid 0.0411 / 0.0561 -> 0.0412 / 0.0561). The weight: l = b2 / (b2 +
+  /// On smoothed clouds (noise ratio above smoothing_noise_threshold; quartic_blend_variance 0 =
+  /// off), k_min is blended with the quartic check's by an estimated-MSE weight instead of
+  /// replaced. The default since refit_outlier_cut and quartic_blend_gate 2. Before them, with the
+  /// wide ring for k_min (smoothing_wide_neighbors) and the post-pass's shape slope
+  /// (ExtremalityParams::shape_neighbors), it cost the 20k noisy ellipsoid + 2 % outliers' crest
+  /// lines P 0.972 -> 0.869 (3 -> 6 lines): every spurious line ran between box outliers, which
+  /// any change of the fields reshuffles (refit_outlier_cut removes them: 1.000 with or without the
+  /// blend). Measured (5k, 0.2 x spacing + 2 % box, mean of seeds 7, 1, 2; seed 7 in brackets;
+  /// off -> gate 1 -> gate 2, the default), k_max / k_min: Monge 0.0622 / 0.1067 (0.0567 / 0.1107)
+  /// -> 0.0615 / 0.0988 (0.0563 / 0.1042) -> 0.0617 / 0.1008 (0.0564 / 0.1054), |e_max| 0.422
+  /// (0.408) -> 0.417 (0.398) -> 0.418 (0.399); ellipsoid 0.0433 / 0.0534 -> 0.0434 / 0.0545 ->
+  /// 0.0433 / 0.0534; sphere 0.0309 / 0.0322 -> 0.0309 / 0.0319 (gate 2); torus 0.0347 / 0.0631
+  /// -> 0.0347 / 0.0630 (gate 2). Gate 1.5: Monge k_min 0.0992, ellipsoid 0.0542. README demo
+  /// (data/part_scan.ply, with refit_outlier_cut): 13 lines -> 17 (gate 1) / 16 (gate 2), ridges
+  /// within 0.02 P / R 1.000 / 0.964 -> 1.000 / 0.981 / 1.000 / 0.973, valleys 1.000 / 0.981 ->
+  /// 1.000 / 0.979 / 0.998 / 0.979 (more pieces of the same edges, none off them). Dropped:
+  /// keeping the refit's sigma_k_min at blended points (Monge k_min 0.0958 / 0.0978 at gate 1 / 2,
+  /// ellipsoid 0.0553 / 0.0540); quartic_blend_residual 1.1 / 1.05 at gate 2 (Monge k_min 0.1022
+  /// / 0.1044, ellipsoid 0.0529 / 0.0526; part_scan 15 / 17 lines). The weight: l = b2 / (b2 +
   /// quartic_blend_variance x vn + b4), vn = max(sigma_4^2 - sigma_2^2, sigma_4^2 / 4) the nested
   /// fits' difference variance, b2 = (k_4 - k_2)^2 - vn the quadratic's squared bias, b4 the
   /// quartic's own from its half-sample fit (16 / 9 x its excess squared difference); its
@@ -224,13 +235,15 @@ struct JetParams {
   /// read Monge k_min 0.1003, ellipsoid 0.0621; the refit's s2 kept 0.0958 / 0.0631); the
   /// smoothing's de-biasing reads 1 - l x (1 - quartic_debias_min) of the refit's r^2 there.
   /// Only where k_max - k_min > quartic_blend_anisotropy x hypot(sigma_k_max, sigma_k_min) and
-  /// (k_4 - k_2)^2 > vn, and where the quartic's residual spread (scale x radius) is at most
+  /// (k_4 - k_2)^2 > quartic_blend_gate^2 x vn (1 before: a difference of one sigma passes 32 %
+  /// of unbiased points, and blending their noise cost the ellipsoid k_min 0.0534 -> 0.0545), and
+  /// where the quartic's residual spread (scale x radius) is at most
   /// quartic_blend_residual x the refit's (it wraps, as on the ellipsoid's tips); elsewhere the
   /// replacement test above (quartic_gate, quartic_consistency); and only where the refit's
   /// neighbourhood spans a small arc, max(|k_max|, |k_min|) r <= quartic_blend_wrap (r the k_min
   /// refit's radius; without it the README demo data/part_scan.ply went from 16 lines to 20, with it 15).
   /// quartic_blend_variance 0 = off (replacement only).
-  /// Measured before the wide ring and the shape slope (5k, 0.2 x spacing + 2 % box outliers, k_max / k_min, mean of seeds 7, 1, 2;
+  /// Measured (gate 1) before the wide ring and the shape slope (5k, 0.2 x spacing + 2 % box outliers, k_max / k_min, mean of seeds 7, 1, 2;
   /// replacement -> blend): Monge 0.0624 / 0.1068 -> 0.0617 / 0.0988 (seed 7 0.0568 / 0.1108 ->
   /// 0.0564 / 0.1042), ellipsoid 0.0433 / 0.0615 -> 0.0434 / 0.0622, sphere 0.0317 / 0.0384 ->
   /// 0.0317 / 0.0380, torus 0.0347 / 0.0666 -> 0.0347 / 0.0666. Dropped: the blend at every
@@ -240,7 +253,8 @@ struct JetParams {
   /// ellipsoid 0.0629 / 0.0619 (2 chosen: 0.0623 before the wrap gate); keeping the refit's
   /// sigma_k_min at blended points: Monge k_min 0.0958 but ellipsoid 0.0631; wrap gate 0.5 /
   /// 1: part_scan 13 / 18 lines, Monge k_min 0.1014 / 0.1003.
-  double quartic_blend_variance = 0.0;
+  double quartic_blend_variance = 2.0;
+  double quartic_blend_gate = 2.0;
   double quartic_blend_anisotropy = 2.0;
   double quartic_blend_residual = 1.3;
   double quartic_blend_wrap = 0.75;
