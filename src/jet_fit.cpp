@@ -97,7 +97,9 @@ void JetParams::validate() const {
   if (!(quartic_blend_variance >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_variance must be >= 0");
   if (!(quartic_blend_anisotropy >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_anisotropy must be >= 0");
   if (!(quartic_blend_residual >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_residual must be >= 0");
+  if (!(quartic_blend_gate >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_gate must be >= 0");
   if (!(quartic_blend_wrap >= 0.0)) throw std::invalid_argument("JetParams.quartic_blend_wrap must be >= 0");
+  if (!(refit_outlier_cut >= 0.0)) throw std::invalid_argument("JetParams.refit_outlier_cut must be >= 0");
   if (!(bias_kappa_radius >= 0.0)) throw std::invalid_argument("JetParams.bias_kappa_radius must be >= 0");
   if (!(bias_min_ratio >= 1.0)) throw std::invalid_argument("JetParams.bias_min_ratio must be >= 1");
   if (!(bias_sigma_factor >= 0.0)) throw std::invalid_argument("JetParams.bias_sigma_factor must be >= 0");
@@ -449,7 +451,7 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
   bool take[2], any = false;
   // The blend's gate: distinct principal curvatures (near an umbilic a noisier k_min widens the
   // smoothed tensors' spread, the sphere's k_max 0.0317 -> 0.034 without it) and a difference
-  // larger than its own sigma (nested fits: sigma_4^2 - sigma_2^2).
+  // larger than quartic_blend_gate x its own sigma (nested fits: sigma_4^2 - sigma_2^2).
   bool blend = refit_spread > 0.0 && params.quartic_blend_variance > 0.0 &&
                out.k_max[i] - out.k_min[i] >
                    params.quartic_blend_anisotropy * std::hypot(out.sigma_k_max[i], out.sigma_k_min[i]);
@@ -460,7 +462,7 @@ int quarticCheck(PointFitter& f, CurvatureField& out, int i, int K1, const Eigen
     const bool ok = std::isfinite(k4[a]) && std::isfinite(s4[a]);
     if (a == 1 && blend) {
       vn = std::max(s4[1] * s4[1] - double(*ss[1]) * *ss[1], 0.25 * s4[1] * s4[1]);
-      blend = ok && d * d > vn;
+      blend = ok && d * d > params.quartic_blend_gate * params.quartic_blend_gate * vn;
     }
     take[a] = ok && (a == 1 && blend ? true : d * d > params.quartic_gate * params.quartic_gate * s4[a] * s4[a]);
     any |= take[a];
@@ -1096,6 +1098,8 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // JetParams::smoothing_debias: the radius of the fit each principal curvature comes from.
   const bool smooth = curv && prm.smoothing_neighbors > 0 && cloud_noise > prm.smoothing_noise_threshold;
   std::vector<float> fit_radius(smooth && prm.smoothing_debias > 0.0 ? 2 * std::size_t(n) : 0, 0.0f);
+  // JetParams::refit_outlier_cut: points their own refit rejects (invalidated after the smoothing).
+  std::vector<char> rejected(smooth && prm.refit_outlier_cut > 0.0 ? std::size_t(n) : 0, 0);
   forEachPoint(points, normal_guess, graph, nullptr, threads, only ? refit_order : order, progress, f1, 1.0,
                [&](PointFitter& f, int i) {
     if (!field.valid(i)) return;
@@ -1166,6 +1170,9 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     detail::JetCore jk = circleCorrected(f.ws, f.z0, n1, f.p, f.fitPrefix(n1, pk, false), pk);
     if (jk.quality != EstimateQuality::Ok) return;
     storeFit(out, i, jk);
+    // p lies at the frame's origin: the fitted height there, c_0 (scaled units), is p's own
+    // residual against its refit.
+    if (!rejected.empty() && std::abs(jk.fit.c[0]) > prm.refit_outlier_cut * jk.fit.scale) rejected[i] = 1;
     const Eigen::Vector3d t_max = out.t_max.col(i).cast<double>(), t_min = out.t_min.col(i).cast<double>();
     int na[2] = {n1, n1};  // samples of the fit each principal curvature comes from
     if (K2 > K1) {
@@ -1242,6 +1249,10 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   if (smooth)
     smoothShapeOperators(points, graph, field, prm, fit_radius.empty() ? nullptr : &fit_radius, threads,
                          only ? &in_only : nullptr);
+  // After the smoothing, which reads the rejected points' fits like any other (their fits are
+  // of the surface around them; only their position is off it).
+  for (std::size_t i = 0; i < rejected.size(); ++i)
+    if (rejected[i]) field.invalidate(static_cast<int>(i), EstimateQuality::FitFailed);
   return finish();
 }
 
