@@ -538,7 +538,9 @@ TEST(Curvature, GivenGraphNormalGuessesAndIndices) {
 // A subset on a noisy cloud with box outliers, with the defaults and with the opt-in quadratic
 // smoothing over 250 neighbours (JetParams::smoothing_order 2, which gathers its rings through
 // the graph, further than the post-pass ring): each subset point keeps the whole cloud's bits,
-// at 1 and 2 threads. Measured at 93de574: 0 of ~80 points differ in either setting.
+// at 1 and 2 threads, bit for bit (NaN fields of the points JetParams::refit_outlier_cut
+// invalidates, 3 of them here, included). Measured at 93de574: 0 of ~80 points differ in either
+// setting.
 TEST(Curvature, IndicesOnANoisyCloudWithOutliersKeepTheWholeCloudsBits) {
   const crest::SurfaceSamples s = crest_test::seededSamples("ellipsoid", 0.2, 0.02, 3000, 7);
   std::vector<int> idx;
@@ -564,7 +566,7 @@ TEST(Curvature, IndicesOnANoisyCloudWithOutliersKeepTheWholeCloudsBits) {
       for (const int i : idx)
         differ += std::memcmp(&sub.k_max[i], &whole.k_max[i], 4) != 0 || std::memcmp(&sub.k_min[i], &whole.k_min[i], 4) != 0 ||
                   std::memcmp(&sub.e_max[i], &whole.e_max[i], 4) != 0 || std::memcmp(&sub.e_min[i], &whole.e_min[i], 4) != 0 ||
-                  sub.normal.col(i) != whole.normal.col(i);
+                  std::memcmp(sub.normal.col(i).data(), whole.normal.col(i).data(), 12) != 0;  // NaN too
       EXPECT_EQ(differ, 0) << "smoothing_order " << p.jet.smoothing_order << ", " << threads << " thread(s)";
     }
   }

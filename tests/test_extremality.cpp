@@ -362,14 +362,15 @@ TEST(ExtremalityPipeline, ShapeSlopeCutsTheFlankBias) {
   EXPECT_TRUE((ea.e_max.array() == eb.e_max.array() || (ea.e_max.array().isNaN() && eb.e_max.array().isNaN())).all());
 }
 
-// The opt-in bias gate of the shape slope (ExtremalityParams::shape_bias_sigmas 2) on the issue-3
-// noisy clouds (5k, 0.2 x spacing + 2 % box outliers, seed 7, default jets), against the default
-// (off): |e_max| relative L2 (sphere: rms |e|) measured Monge 0.4064 -> 0.3855 (the issue-3 bar
-// 0.4 met), ellipsoid 0.1938 -> 0.1938, sphere 0.0388 -> 0.0388. Asserted: Monge under the bar
-// and >= 0.015 better, the others within 1 %, e_min and the sources untouched.
-TEST(ExtremalityPipeline, ShapeBiasGateOptInTakesTheFeet) {
-  crest::ExtremalityParams on;
-  on.shape_bias_sigmas = 2;
+// The bias gate of the shape slope (ExtremalityParams::shape_bias_sigmas, default 2) on the issue-3
+// noisy clouds (5k, 0.2 x spacing + 2 % box outliers, seed 7, default jets), against the opt-out
+// (0): |e_max| relative L2 (sphere: rms |e|) measured, before the quartic blend and the refit's
+// outlier cut, Monge 0.4064 -> 0.3855 (the issue-3 bar 0.4 met), ellipsoid 0.1938 -> 0.1938,
+// sphere 0.0388 -> 0.0388. Asserted: Monge under the bar and >= 0.015 better, the others within
+// 1 %, e_min and the sources untouched.
+TEST(ExtremalityPipeline, ShapeBiasGateTakesTheFeet) {
+  crest::ExtremalityParams on, off;
+  off.shape_bias_sigmas = 0;
   const struct {
     const char* name;
     double e_max;  // limit with the gate
@@ -380,13 +381,13 @@ TEST(ExtremalityPipeline, ShapeBiasGateOptInTakesTheFeet) {
     const crest::CurvatureResult r = jetsAlone(s);
     const bool closed = crest::makeSurface(c.name)->closed();
     crest::CurvatureField a = r.field, b = r.field;
-    const crest::ExtremalityResult ra = crest::estimateExtremalities(s.points, r.field, r.graph);
+    const crest::ExtremalityResult ra = crest::estimateExtremalities(s.points, r.field, r.graph, off);
     const crest::ExtremalityResult rb = crest::estimateExtremalities(s.points, r.field, r.graph, on);
     crest::applyExtremalities(a, ra);
     crest::applyExtremalities(b, rb);
     const auto ma = crest_test::evaluateField(s, a, closed, 0.15), mb = crest_test::evaluateField(s, b, closed, 0.15);
-    crest_test::printMetrics(std::string(c.name) + " noisy, default", ma);
-    crest_test::printMetrics(std::string(c.name) + " noisy, bias gate", mb);
+    crest_test::printMetrics(std::string(c.name) + " noisy, no bias gate", ma);
+    crest_test::printMetrics(std::string(c.name) + " noisy, default (bias gate)", mb);
     EXPECT_LE(mb.e_max, c.e_max) << c.name;
     if (std::string(c.name) == "monge") {
       EXPECT_LE(mb.e_max, 0.4) << "issue-3 bar";

@@ -299,7 +299,9 @@ TEST(JetRobustness, SmoothingIgnoresAWildFitInABurst) {
   // The default quadratic over 250 (JetParams::smoothing_shrink_sigmas): its sigma floor takes the
   // wild fit's weight away with or without the cut (1.12 / 1.28 x the outlier-free k_pair).
   EXPECT_LE(def.k_pair, 1.25 * free.k_pair);
-  EXPECT_LE(off.k_pair, 1.4 * free.k_pair);
+  // Cut off: 1.37 x at 634c583 (0.1111 / 0.0809), 1.41 x since the quartic blend and the wide
+  // ring on every component (0.1081 / 0.0769: both better, the outlier-free cloud more).
+  EXPECT_LE(off.k_pair, 1.5 * free.k_pair);
   EXPECT_LE(def16.k_pair, 1.25 * free16.k_pair);  // 1.15 measured
   EXPECT_GT(off16.k_pair, 1.8 * def16.k_pair);    // 2.27 measured: the failure the cut removes
 }

@@ -317,7 +317,7 @@ struct ExtremalityParams {
   double shape_sigmas = 4.0;
   double shape_level = 7.0;
   bool shape_min = false;
-  /// Opt-in (0 = off, the default; 2 measured below): a second way through the level gate of
+  /// Default 2 (0 = off, the default before JetParams::refit_outlier_cut): a second way through the level gate of
   /// e_max's shape slope. The level factor above is replaced by the larger of it and
   ///   b = D^2 / (D^2 + (shape_bias_sigmas sigma_f / R_f)^2) x gap^2 / (gap^2 + (shape_bias_gap
   ///       hypot(sigma_k))^2) x clamp((e_s - e_ring) / (e_fine - e_ring), 0, 1)^3,
@@ -347,8 +347,10 @@ struct ExtremalityParams {
   /// case is on a knife edge: adding uniform noise of +-0.01 to the default's e_max of the surface
   /// samples (the fields' own |e| error is ~0.2-0.5) gives the same 6 lines in 2 of 3 draws
   /// (+-0.03: 3 of 3), and the quartic blend (JetParams::quartic_blend_variance) made the same
-  /// lines (P 0.869); none of the changed samples lies within 1.0 of them. So it stays opt-in until
-  /// the extraction stops linking through outliers' edges.
+  /// lines (P 0.869); none of the changed samples lies within 1.0 of them. Those lines ran along
+  /// edges between two box outliers; with JetParams::refit_outlier_cut (outliers invalidated by
+  /// their own refit) the case reads 1 line, P / R 1.000 / 1.000 with and without the gate on seeds
+  /// 1, 2, 3, so the gate became the default.
   /// Measured and dropped on the way (same cases; 5k 3-seed Monge [seed 7] / 20k Monge; without the
   /// bending condition): b as above 0.396 [0.388] / 0.415 but part_scan 17 lines (14 / 3; with
   /// shape_bias_gap 4: 14, length 19.80; shape_bias_sigmas 3-4: 15); the condition "no normal_limit
@@ -367,7 +369,7 @@ struct ExtremalityParams {
   /// is the ring's bias (the ring of 24 is a bump wide at 5k, 0.66 of one at 20k): the weights'
   /// grid (shape_sigmas 2-8, shape_level 0-10) stays at >= 0.399 [>= 0.404] at 5k, and fine_sigmas
   /// 3 / 6 trade 5k 0.414 / 0.442 against 20k 0.452 / 0.382.
-  double shape_bias_sigmas = 0.0;
+  double shape_bias_sigmas = 2.0;
   double shape_bias_gap = 1.0;
   /// Throws std::invalid_argument naming the bad field.
   void validate() const;
