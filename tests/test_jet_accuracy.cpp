@@ -11,16 +11,17 @@
 //   clean ellipsoid + Monge bumps: k <= 0.005, |e| <= 0.10, t_max <= 0.5 deg  -- met;
 //   sphere, cylinder, torus clean: k <= 0.005, rms |e| <= 0.02 / R^2            -- met with R the
 //     smallest curvature radius (torus: tube radius 0.4, bar 0.125; 0.069 measured);
-//   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- NOT met for k
-//     but on the ellipsoid k_max (defaults: ellipsoid 0.041 / 0.056, Monge 0.057 / 0.111, with
-//     the quartic check and the quadratic shape-operator smoothing with its ring selection and
-//     its wide ring for k_min, JetParams::quartic_neighbors / smoothing_neighbors /
-//     smoothing_shrink_sigmas / smoothing_wide_neighbors; 0.042 / 0.067 and 0.078 / 0.122 before
+//   noisy (sigma 0.2 x spacing + 2% outliers): k <= 0.05, |e| <= 0.4           -- |e| met, k NOT
+//     met but on the ellipsoid k_max (defaults: ellipsoid 0.042 / 0.056, Monge 0.055 / 0.105, with
+//     the quartic check and its blend for k_min and the quadratic shape-operator smoothing with
+//     its ring selection and its wide ring, JetParams::quartic_neighbors / quartic_blend_variance /
+//     smoothing_neighbors / smoothing_shrink_sigmas / smoothing_wide_neighbors; 0.041 / 0.056 and
+//     0.057 / 0.111 before the blend and the wide ring on every component, 0.042 / 0.067 and 0.078 / 0.122 before
 //     the de-biasing at the quartic check's points and the wide ring, 0.061 /
 //     0.085 and 0.093 / 0.140 with the mean over 16 before, 0.068 / 0.099 and 0.130 / 0.184
 //     without either; CGAL's best hand-picked setting per case: k 0.09-0.15, |e| 0.5); |e| see
 //     below. The assertions pin what we reach;
-//   robust vs plain least squares on k: 2x asked, 1.21x / 1.08x reached -- NOT met, and not
+//   robust vs plain least squares on k: 2x asked, 1.20x / 1.09x reached -- NOT met, and not
 //     reachable with these clouds: the outliers are uniform in the bounding box, so few fall in
 //     a neighbourhood (the adjacent-normal filter drops most of those), and the robust fit's k is
 //     the same with and without them. Measured before the quartic check / smoothing (k_pair,
@@ -180,12 +181,18 @@ TEST_F(JetAccuracy, NoisyWithOutliersRobustBeatsPlainLeastSquares) {
   // the exact max |e| is ~13.9, the clean row's 13.9, so 9.96 is no blow-up); Monge k 0.0567 /
   // 0.1108, |e| 0.406 / 0.271, max 18.8; plain LS ellipsoid 0.0498 / 0.0662, Monge 0.0624 /
   // 0.1192; robust vs plain on k 1.21x / 1.08x.
-  expectNoisyWithin({{"ellipsoid", 0.045, 0.062, 0.215, 0.29, 1.0, 0.88, 11.0},
-                     {"monge", 0.063, 0.122, 0.45, 0.30, 1.0, 0.95, 20.3}},
+  // With the wide ring on every component (JetParams::smoothing_wide_all_components), the quartic
+  // blend for k_min (quartic_blend_variance, _gate), the refit's outlier cut (refit_outlier_cut)
+  // and the post-pass's bias gate (ExtremalityParams::shape_bias_sigmas), re-pinned at measured +
+  // ~10 %, the Monge |e_max| at the bar: ellipsoid k 0.0416 / 0.0556, |e| 0.196 / 0.240, max 9.90;
+  // Monge k 0.0546 / 0.1054, |e| 0.375 / 0.263 (the bar 0.4 met), max 18.9; plain LS ellipsoid
+  // 0.0500 / 0.0653, Monge 0.0611 / 0.1140; robust vs plain on k 1.20x / 1.09x.
+  expectNoisyWithin({{"ellipsoid", 0.045, 0.061, 0.215, 0.265, 1.0, 0.88, 11.0},
+                     {"monge", 0.060, 0.116, 0.40, 0.29, 1.0, 0.95, 20.3}},
                     crest::CurvatureParams{}, nullptr, "(plain LS)");
   if (!::testing::Test::HasFailure())
     std::printf(
-        "NOTE issue 3 bars not met: noisy k <= 0.05 (ellipsoid k_min, Monge), Monge |e_max| <= 0.4, robust >= 2x plain "
+        "NOTE issue 3 bars not met: noisy k <= 0.05 (ellipsoid k_min, Monge), robust >= 2x plain "
         "least squares (2 %% box outliers; see test_jet_robustness)\n");
 }
 
