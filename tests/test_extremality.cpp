@@ -323,6 +323,37 @@ TEST(ExtremalityPipeline, FineRingCutsTheBiasOnNoisyClouds) {
   }
 }
 
+// The post-pass with params a and with params b on the same jets of a seeded issue-3 noisy cloud
+// (5k, 0.2 x spacing + 2 % box outliers, seed 7), both printed; and the checks every variant of
+// the e_max slope keeps: no blow-up of max |e|, the same sources, e_min untouched.
+struct PassPair {
+  crest::ExtremalityResult ra, rb;
+  crest_test::JetMetrics ma, mb;
+};
+PassPair twoPasses(const char* name, const crest::ExtremalityParams& a_params, const crest::ExtremalityParams& b_params,
+                   const char* a_label, const char* b_label) {
+  const crest::SurfaceSamples s = crest_test::seededSamples(name, 0.2, 0.02);
+  const crest::CurvatureResult r = jetsAlone(s);
+  const bool closed = crest::makeSurface(name)->closed();
+  PassPair p;
+  crest::CurvatureField a = r.field, b = r.field;
+  p.ra = crest::estimateExtremalities(s.points, r.field, r.graph, a_params);
+  p.rb = crest::estimateExtremalities(s.points, r.field, r.graph, b_params);
+  crest::applyExtremalities(a, p.ra);
+  crest::applyExtremalities(b, p.rb);
+  p.ma = crest_test::evaluateField(s, a, closed, 0.15);
+  p.mb = crest_test::evaluateField(s, b, closed, 0.15);
+  crest_test::printMetrics(std::string(name) + " noisy, " + a_label, p.ma);
+  crest_test::printMetrics(std::string(name) + " noisy, " + b_label, p.mb);
+  return p;
+}
+void expectOnlyEmaxMoved(const PassPair& p, const char* name) {
+  EXPECT_LE(p.mb.e_abs_max, 1.1 * p.ma.e_abs_max) << name;  // also false for inf / NaN
+  EXPECT_EQ(p.ra.source, p.rb.source) << name;
+  EXPECT_TRUE((p.ra.e_min.array() == p.rb.e_min.array() || (p.ra.e_min.array().isNaN() && p.rb.e_min.array().isNaN())).all())
+      << name;
+}
+
 // The shape-operator slope (ExtremalityParams::shape_neighbors) on the issue-3 noisy clouds (5k,
 // 0.2 x spacing + 2 % box outliers, seed 7, the default jets with the quadratic smoothing):
 // against the same pass without it, |e_max| relative L2 (sphere: rms |e|), measured: Monge 0.4695
@@ -338,23 +369,10 @@ TEST(ExtremalityPipeline, ShapeSlopeCutsTheFlankBias) {
   } cases[] = {{"monge", 0.445, 0.9}, {"ellipsoid", 0.255, 1.0}, {"sphere", 0.044, 1.02}};
   crest_test::printMetricsHeader();
   for (const auto& c : cases) {
-    const crest::SurfaceSamples s = crest_test::seededSamples(c.name, 0.2, 0.02);
-    const crest::CurvatureResult r = jetsAlone(s);
-    const bool closed = crest::makeSurface(c.name)->closed();
-    crest::CurvatureField a = r.field, b = r.field;
-    const crest::ExtremalityResult ra = crest::estimateExtremalities(s.points, r.field, r.graph, off);
-    const crest::ExtremalityResult rb = crest::estimateExtremalities(s.points, r.field, r.graph);
-    crest::applyExtremalities(a, ra);
-    crest::applyExtremalities(b, rb);
-    const auto ma = crest_test::evaluateField(s, a, closed, 0.15), mb = crest_test::evaluateField(s, b, closed, 0.15);
-    crest_test::printMetrics(std::string(c.name) + " noisy, ring only", ma);
-    crest_test::printMetrics(std::string(c.name) + " noisy, shape slope", mb);
-    EXPECT_LE(mb.e_max, c.e_max) << c.name;
-    EXPECT_LE(mb.e_max, c.ratio * ma.e_max) << c.name;
-    EXPECT_LE(mb.e_abs_max, 1.1 * ma.e_abs_max) << c.name;  // measured <= 1.056x; also false for inf / NaN
-    EXPECT_EQ(ra.source, rb.source) << c.name;
-    EXPECT_TRUE((ra.e_min.array() == rb.e_min.array() || (ra.e_min.array().isNaN() && rb.e_min.array().isNaN())).all())
-        << c.name;
+    const PassPair p = twoPasses(c.name, off, crest::ExtremalityParams{}, "ring only", "shape slope");
+    EXPECT_LE(p.mb.e_max, c.e_max) << c.name;
+    EXPECT_LE(p.mb.e_max, c.ratio * p.ma.e_max) << c.name;
+    expectOnlyEmaxMoved(p, c.name);  // max |e| measured <= 1.056x
   }
   const Exact x = exactField("ellipsoid", 3000);
   const crest::ExtremalityResult ea = crest::estimateExtremalities(x.s.points, x.field, x.graph, off);
@@ -377,28 +395,15 @@ TEST(ExtremalityPipeline, ShapeBiasGateTakesTheFeet) {
   } cases[] = {{"monge", 0.395}, {"ellipsoid", 0.21}, {"sphere", 0.043}};
   crest_test::printMetricsHeader();
   for (const auto& c : cases) {
-    const crest::SurfaceSamples s = crest_test::seededSamples(c.name, 0.2, 0.02);
-    const crest::CurvatureResult r = jetsAlone(s);
-    const bool closed = crest::makeSurface(c.name)->closed();
-    crest::CurvatureField a = r.field, b = r.field;
-    const crest::ExtremalityResult ra = crest::estimateExtremalities(s.points, r.field, r.graph, off);
-    const crest::ExtremalityResult rb = crest::estimateExtremalities(s.points, r.field, r.graph, on);
-    crest::applyExtremalities(a, ra);
-    crest::applyExtremalities(b, rb);
-    const auto ma = crest_test::evaluateField(s, a, closed, 0.15), mb = crest_test::evaluateField(s, b, closed, 0.15);
-    crest_test::printMetrics(std::string(c.name) + " noisy, no bias gate", ma);
-    crest_test::printMetrics(std::string(c.name) + " noisy, default (bias gate)", mb);
-    EXPECT_LE(mb.e_max, c.e_max) << c.name;
+    const PassPair p = twoPasses(c.name, off, on, "no bias gate", "default (bias gate)");
+    EXPECT_LE(p.mb.e_max, c.e_max) << c.name;
     if (std::string(c.name) == "monge") {
-      EXPECT_LE(mb.e_max, 0.4) << "issue-3 bar";
-      EXPECT_LE(mb.e_max, ma.e_max - 0.015);
+      EXPECT_LE(p.mb.e_max, 0.4) << "issue-3 bar";
+      EXPECT_LE(p.mb.e_max, p.ma.e_max - 0.015);
     } else {
-      EXPECT_LE(mb.e_max, 1.01 * ma.e_max) << c.name;
+      EXPECT_LE(p.mb.e_max, 1.01 * p.ma.e_max) << c.name;
     }
-    EXPECT_LE(mb.e_abs_max, 1.1 * ma.e_abs_max) << c.name;  // also false for inf / NaN
-    EXPECT_EQ(ra.source, rb.source) << c.name;
-    EXPECT_TRUE((ra.e_min.array() == rb.e_min.array() || (ra.e_min.array().isNaN() && rb.e_min.array().isNaN())).all())
-        << c.name;
+    expectOnlyEmaxMoved(p, c.name);
   }
 }
 
