@@ -13,6 +13,7 @@ const char* toString(EstimateQuality q) {
     case EstimateQuality::IllConditioned: return "ill-conditioned";
     case EstimateQuality::FitFailed: return "fit failed";
     case EstimateQuality::NoNormal: return "no normal";
+    case EstimateQuality::Outlier: return "outlier";
   }
   return "unknown";
 }

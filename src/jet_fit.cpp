@@ -1252,7 +1252,7 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
   // After the smoothing, which reads the rejected points' fits like any other (their fits are
   // of the surface around them; only their position is off it).
   for (std::size_t i = 0; i < rejected.size(); ++i)
-    if (rejected[i]) field.invalidate(static_cast<int>(i), EstimateQuality::FitFailed);
+    if (rejected[i]) field.invalidate(static_cast<int>(i), EstimateQuality::Outlier);
   return finish();
 }
 

@@ -372,3 +372,34 @@ TEST(JetRobustness, RobustBeatsPlainLeastSquaresOnSpikesEllipsoid) { robustVsPla
 TEST(JetRobustness, RobustBeatsPlainLeastSquaresOnSpikesMonge) { robustVsPlain(1); }
 
 }  // namespace
+
+// JetParams::refit_outlier_cut on the issue-3 noisy clouds (5k, 0.2 x spacing + 2 % box outliers,
+// seed 7): points far off the surface their own refit found get no estimate and the quality
+// Outlier. Measured: 71 / 60 / 67 of the 100 box outliers flagged (ellipsoid / Monge / sphere;
+// those left are near the surface or sit in clusters of outliers), no surface sample. Asserted:
+// no surface sample flagged, at least half of the outliers, their fields NaN, and none with the
+// cut off.
+TEST(JetRobustness, RefitOutlierCutFlagsBoxOutliersOnly) {
+  crest::CurvatureParams off;
+  off.jet.refit_outlier_cut = 0.0;
+  for (const char* name : {"ellipsoid", "monge", "sphere"}) {
+    const crest::SurfaceSamples s = crest_test::seededSamples(name, 0.2, 0.02);
+    crest::CurvatureInput in;
+    in.points = &s.points;
+    const crest::CurvatureField f = crest::computeCurvature(in).field;
+    const crest::CurvatureField g = crest::computeCurvature(in, off).field;
+    int outliers = 0, flagged = 0, surface = 0, without = 0;
+    for (int i = 0; i < s.size(); ++i) {
+      outliers += s.outlier[i];
+      without += g.quality[i] == std::uint8_t(crest::EstimateQuality::Outlier);
+      if (f.quality[i] != std::uint8_t(crest::EstimateQuality::Outlier)) continue;
+      ++flagged;
+      surface += !s.outlier[i];
+      EXPECT_TRUE(std::isnan(f.k_max[i]) && std::isnan(f.e_max[i]) && std::isnan(f.normal(0, i))) << name << " " << i;
+    }
+    std::printf("%s: %d of %d box outliers flagged, %d surface samples\n", name, flagged, outliers, surface);
+    EXPECT_EQ(surface, 0) << name;
+    EXPECT_GE(2 * flagged, outliers) << name;
+    EXPECT_EQ(without, 0) << name;
+  }
+}

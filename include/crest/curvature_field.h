@@ -22,6 +22,8 @@ enum class EstimateQuality : std::uint8_t {
   IllConditioned = 3,     ///< the local system is (nearly) singular
   FitFailed = 4,          ///< the solve or the robust iterations failed
   NoNormal = 5,           ///< no normal could be estimated
+  Outlier = 6,            ///< the point lies far off the surface its own refit found through its
+                          ///< neighbours (JetParams::refit_outlier_cut)
 };
 const char* toString(EstimateQuality q);
 

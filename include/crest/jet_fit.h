@@ -261,7 +261,7 @@ struct JetParams {
   /// On smoothed clouds (noise ratio above smoothing_noise_threshold; 0 = off): a point whose
   /// own sample lies more than refit_outlier_cut robust residual scales off its curvature refit
   /// (|c_0| > cut x scale: its robust fit rejects it, Tukey's weight is 0 past 4.685) is
-  /// invalidated (FitFailed) after the smoothing, which still reads its fit. Its fit is that of
+  /// invalidated (EstimateQuality::Outlier) after the smoothing, which still reads its fit. Its fit is that of
   /// the surface beside it, but crest lines are drawn through the point itself, and box outliers
   /// link into lines in the air.
   double refit_outlier_cut = 6.0;
