@@ -895,12 +895,14 @@ void smoothShapeOperators(const Eigen::Matrix3Xf& pts, const NeighborGraph& grap
           const VecN z = Nn.ldlt().solve(e0);
           const double t = prm.smoothing_wide_sigmas * prm.smoothing_wide_sigmas * z.dot(B * z);
           if (std::isfinite(t) && t > 0.0) {
-            const double d = Swide(1, 1) - S2(1, 1);
-            S2(1, 1) += d * t / (t + d * d);
+            auto pull = [&](int r, int c) {
+              const double d = Swide(r, c) - S2(r, c);
+              S2(r, c) += d * t / (t + d * d);
+            };
+            pull(1, 1);
             if (prm.smoothing_wide_all_components) {
-              const double du = Swide(0, 0) - S2(0, 0), duv = Swide(0, 1) - S2(0, 1);
-              S2(0, 0) += du * t / (t + du * du);
-              S2(0, 1) += duv * t / (t + duv * duv);
+              pull(0, 0);
+              pull(0, 1);
               S2(1, 0) = S2(0, 1);
             }
           }
@@ -1217,14 +1219,15 @@ CurvatureField estimateJetCurvature(const Eigen::Matrix3Xf& points, const Neighb
     if (!fit_radius.empty())
       for (int a = 0; a < 2; ++a) {
         const double r = f.ws.d.col(na[a] - 1).norm();
+        // The share of r^2 a quartic-check value of component a keeps.
+        const double quartic_share = std::abs(a ? out.k_min[i] : out.k_max[i]) * r <= prm.quartic_debias_wrap
+                                         ? (a ? prm.quartic_debias_min : prm.quartic_debias_max)
+                                         : 0.0;
         double share = 1.0;
-        if (replaced & (1 << a)) {
-          const double k = std::abs(a ? out.k_min[i] : out.k_max[i]);
-          share = k * r <= prm.quartic_debias_wrap ? (a ? prm.quartic_debias_min : prm.quartic_debias_max) : 0.0;
-        } else if (a == 1 && blend_min >= 0.0) {  // blended: the quartic's part at its share
-          const double rs = std::abs(out.k_min[i]) * r <= prm.quartic_debias_wrap ? prm.quartic_debias_min : 0.0;
-          share = 1.0 - blend_min * (1.0 - rs);
-        }
+        if (replaced & (1 << a))
+          share = quartic_share;
+        else if (a == 1 && blend_min >= 0.0)  // blended: the quartic's part at its share
+          share = 1.0 - blend_min * (1.0 - quartic_share);
         fit_radius[2 * i + a] = static_cast<float>(r * std::sqrt(share));
       }
     // e along the stored directions from degree-3 fits on wider neighbourhoods: e_min (and
